@@ -1,0 +1,116 @@
+"""The ``Simulator`` role: a Gymnasium-shaped interface every backend implements.
+
+A simulator is built for one :class:`~optisight.scenarios.scenario.Scenario`. ``reset(seed=s)``
+builds the scene of that scenario for run seed ``s`` (seeded details included), puts the robot
+at the seeded start pose with the camera level, and returns the first observation. ``step``
+executes one :class:`~optisight.types.Action`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+from optisight.types import Observation, Pose, StepResult
+
+if TYPE_CHECKING:
+    from optisight.scenarios.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Robot, camera and action settings shared by all simulator backends.
+
+    Attributes:
+        width: Image width in pixels.
+        height: Image height in pixels.
+        hfov_deg: Horizontal field of view in degrees.
+        camera_height_m: Optical centre above the floor.
+        camera_forward_m: Optical centre ahead of the robot's centre.
+        robot_radius_m: Radius of the robot's cylinder footprint.
+        robot_height_m: Height of the robot's body cylinder.
+        forward_step_m: Default distance of a move.
+        turn_step_deg: Default angle of a turn.
+        linear_speed_m_s: Simulated speed used to advance simulated time for moves.
+        angular_speed_deg_s: Simulated speed for turns (10 deg takes 0.3 s by default).
+        tilt_speed_deg_s: Simulated speed for camera tilts.
+        allow_sliding: If True a blocked move slides along the obstacle instead of stopping.
+        collision_substep_m: Resolution of the swept collision check.
+        depth_far_m: Depth beyond this is reported as ``inf``.
+        render_segmentation: Render the instance segmentation (ground truth) each step.
+        shadows: Render shadows (slower on a CPU renderer).
+        max_steps: The simulator truncates after this many actions (0 = never; the agent's
+            own budget usually ends an episode first).
+    """
+
+    width: int = 640
+    height: int = 480
+    hfov_deg: float = 79.0
+    camera_height_m: float = 1.25
+    camera_forward_m: float = 0.0
+    robot_radius_m: float = 0.18
+    robot_height_m: float = 1.0
+    forward_step_m: float = 0.25
+    turn_step_deg: float = 10.0
+    linear_speed_m_s: float = 0.5
+    angular_speed_deg_s: float = 100.0 / 3.0
+    tilt_speed_deg_s: float = 60.0
+    allow_sliding: bool = False
+    collision_substep_m: float = 0.02
+    depth_far_m: float = 20.0
+    render_segmentation: bool = True
+    shadows: bool = False
+    max_steps: int = 0
+
+    def __post_init__(self) -> None:
+        from optisight.errors import ConfigError
+
+        if self.width < 16 or self.height < 16:
+            raise ConfigError(f"image size must be at least 16x16, got {self.width}x{self.height}")
+        if not 10.0 <= self.hfov_deg <= 170.0:
+            raise ConfigError(f"hfov_deg must be in [10, 170], got {self.hfov_deg}")
+        if self.robot_radius_m <= 0 or self.camera_height_m <= 0:
+            raise ConfigError("robot_radius_m and camera_height_m must be positive")
+
+
+@runtime_checkable
+class Simulator(Protocol):
+    """A simulated robot in one scenario.
+
+    Backends: ``mujoco`` (:class:`~optisight.sim.mujoco.MujocoSimulator`) and ``habitat``
+    (:class:`~optisight.sim.habitat.HabitatSimulator`, optional).
+    """
+
+    config: SimConfig
+    scenario: Scenario
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Observation, dict[str, Any]]:
+        """Start an episode for run seed ``seed``; returns the first observation and info.
+
+        ``options`` may hold ``{"start_pose": Pose}`` to override the seeded start pose.
+        """
+        ...
+
+    def step(self, action: Any) -> StepResult:
+        """Execute one action and return the new observation and flags."""
+        ...
+
+    def observe(self) -> Observation:
+        """Render the current state without acting."""
+        ...
+
+    @property
+    def pose(self) -> Pose:
+        """The robot's current pose."""
+        ...
+
+    @property
+    def collision_count(self) -> int:
+        """Number of collided moves since reset."""
+        ...
+
+    def close(self) -> None:
+        """Release the renderer and any other resource."""
+        ...
