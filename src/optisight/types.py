@@ -180,6 +180,29 @@ class InstanceInfo:
 
 
 @dataclass(frozen=True)
+class OpeningTruth:
+    """A flat, door-like region of the scene in 3D (ground truth).
+
+    Doorways are holes, so segmentation alone cannot show them; the oracle projects these
+    quads into the image (and tests them against depth for occlusion) to get masks.
+
+    Attributes:
+        instance_id: The instance id its frame/panel geoms carry in the segmentation.
+        name: The name in the scene spec.
+        kind: ``doorway``, ``window``, ``closet_door``, ``door_painting`` or ``mirror``.
+        corners_world: ``(4, 3)`` corners of the clear opening (or panel face), in order
+            bottom-left, bottom-right, top-right, top-left seen from the start-room side.
+        is_exit: True for the exit doorway.
+    """
+
+    instance_id: int
+    name: str
+    kind: str
+    corners_world: np.ndarray
+    is_exit: bool = False
+
+
+@dataclass(frozen=True)
 class GroundTruth:
     """Privileged simulator ground truth attached to an observation.
 
@@ -189,10 +212,13 @@ class GroundTruth:
     Attributes:
         instance_ids: ``(H, W) int32`` instance id per pixel, ``-1`` for background.
         instances: The label table, keyed by instance id.
+        openings: Door-like regions in 3D (doorways, windows, closet doors, door paintings,
+            mirrors).
     """
 
     instance_ids: np.ndarray
     instances: dict[int, InstanceInfo]
+    openings: tuple[OpeningTruth, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,70 @@
+"""The ``Grounder`` role: open-vocabulary detection + segmentation of an observation.
+
+Backends are chosen by short registry names (see :func:`make_grounder`):
+
+* ``sim-semantic`` — ORACLE: ground-truth instance masks from the simulator (noise optional).
+* ``depth-geometry`` — weight-free perception from RGB-D geometry alone.
+* ``grounded-sam`` — Grounding DINO + SAM / SAM 2 in this process (needs the ``server`` extra).
+* ``remote`` — the perception server over HTTP (``/v1/ground``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Sequence
+from typing import Any, Protocol, runtime_checkable
+
+from optisight.errors import ConfigError
+from optisight.types import Detection, Observation
+
+DOOR_PROMPTS: tuple[str, ...] = ("doorway", "open door", "door frame", "exit")
+"""Default prompts for the exit target."""
+
+OBSTACLE_PROMPTS: tuple[str, ...] = (
+    "chair",
+    "table",
+    "box",
+    "potted plant",
+    "shelf",
+    "furniture",
+    "obstacle",
+)
+"""Default prompts for floor obstacles (Scan)."""
+
+
+@runtime_checkable
+class Grounder(Protocol):
+    """Finds prompted objects in an observation.
+
+    Attributes:
+        name: The registry name of the backend.
+        is_oracle: True if the backend reads simulator ground truth.
+    """
+
+    name: str
+    is_oracle: bool
+
+    def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
+        """Detections for any of ``prompts``, best first; ``label`` is the matched prompt."""
+        ...
+
+
+GROUNDERS: dict[str, str] = {
+    "sim-semantic": "optisight.perception.sim_semantic:SimSemanticGrounder",
+    "depth-geometry": "optisight.perception.depth_geometry:DepthGeometryGrounder",
+    "grounded-sam": "optisight.perception.grounded_sam:GroundedSamGrounder",
+    "remote": "optisight.perception.http_client:HttpGrounder",
+}
+"""Registry: name -> ``module:Class``; each class takes ``(config=None, **kwargs)``."""
+
+
+def make_grounder(name: str, **kwargs: Any) -> Grounder:
+    """Build a grounder by registry name; an unknown name lists the valid ones."""
+    try:
+        target = GROUNDERS[name]
+    except KeyError:
+        raise ConfigError(
+            f"unknown grounder {name!r}; choose one of: {', '.join(sorted(GROUNDERS))}"
+        ) from None
+    module, cls = target.split(":")
+    return getattr(importlib.import_module(module), cls)(**kwargs)  # type: ignore[no-any-return]
