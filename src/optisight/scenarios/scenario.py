@@ -64,7 +64,7 @@ class Scenario:
     id: str
     category: Category
     title: str
-    build: Callable[[np.random.Generator], SceneSpec] = field(repr=False, compare=False)
+    build: Callable[[np.random.Generator], SceneSpec] = field(repr=False)
     start: Pose
     start_jitter_m: float = 0.2
     start_jitter_deg: float = 15.0
@@ -74,6 +74,11 @@ class Scenario:
     step_budget: int = 500
     success_margin_m: float = 0.5
     description: str = ""
+
+    external = None
+    """Always ``None`` here: an external Habitat scenario
+    (:class:`optisight.sim.habitat.external.ExternalScenario`) has its scene reference instead and
+    no scene spec, so ``scenario.external is not None`` tells the two apart."""
 
     def __post_init__(self) -> None:
         if not SCENARIO_ID_RE.match(self.id):
