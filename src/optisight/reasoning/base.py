@@ -1,0 +1,108 @@
+"""The ``Reasoner`` role: answers the FSM's question at a decision point.
+
+The FSM asks only at decision points (Search, Recover; every step in the ``vlm-every-step``
+baseline) and supplies the whole context in a :class:`ReasonerContext`, so no conversation
+history is kept or sent. Backends are chosen by short registry names (see
+:func:`make_reasoner`):
+
+* ``heuristic`` — no model: answers from an injected grounder's door detections
+  (``used_vlm=False``).
+* ``openai`` — any OpenAI-compatible chat-completions server (the OptiSight server, vLLM,
+  Ollama, llama.cpp, LM Studio).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+from optisight.errors import ConfigError
+from optisight.reasoning.schema import NextAction, Reply
+from optisight.types import Observation
+
+DEFAULT_GOAL = "Get out of the room"
+"""The paper's instruction."""
+
+
+@dataclass(frozen=True)
+class ReasonerContext:
+    """What the FSM tells the reasoner besides the image.
+
+    Attributes:
+        goal: The navigation instruction, e.g. ``"Get out of the room"``.
+        state: The FSM state asking (``search``, ``find``, ``scan``, ``navigate``, ``recover``).
+        last_actions: The last few executed commands, oldest first (e.g. ``("turn_right",)``).
+        counters: Numbers the FSM keeps, rendered as ``key: value`` lines. Keys the heuristic
+            reads: ``search_turned_deg`` (alias ``turned_deg``; degrees turned while searching
+            since the last progress) and ``full_turns`` (completed 360-degree search turns).
+        hints: Other facts for the prompt, e.g. ``{"last_collision": "front"}``.
+        image_size: ``(width, height)`` of the observation in pixels, if the caller knows it.
+        allowed_actions: Commands allowed in this state; empty means the state's default set
+            (:data:`optisight.reasoning.prompts.DEFAULT_ALLOWED_ACTIONS`).
+    """
+
+    goal: str = DEFAULT_GOAL
+    state: str = "search"
+    last_actions: tuple[str, ...] = ()
+    counters: Mapping[str, float] = field(default_factory=dict)
+    hints: Mapping[str, Any] = field(default_factory=dict)
+    image_size: tuple[int, int] | None = None
+    allowed_actions: tuple[NextAction, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "last_actions", tuple(str(a) for a in self.last_actions))
+        try:
+            allowed = tuple(NextAction.coerce(a) for a in self.allowed_actions)
+        except ValueError as exc:
+            raise ConfigError(f"ReasonerContext.allowed_actions: {exc}") from None
+        object.__setattr__(self, "allowed_actions", allowed)
+
+
+@runtime_checkable
+class Reasoner(Protocol):
+    """Answers "is the target visible, and what next?" for one observation.
+
+    Attributes:
+        name: The registry name of the backend.
+        uses_vlm: True if a vision-language model answers (False for the heuristic).
+    """
+
+    name: str
+    uses_vlm: bool
+
+    def ask(self, state: str, observation: Observation, context: ReasonerContext) -> Reply:
+        """The reply for ``observation`` in FSM state ``state``.
+
+        A reply whose text cannot be understood is not an error: it comes back with
+        ``parse_ok=False`` and the defined fallback action. Transport failures raise
+        :class:`~optisight.errors.RemoteError` subclasses.
+        """
+        ...
+
+
+REASONERS: dict[str, str] = {
+    "heuristic": "optisight.reasoning.heuristic:HeuristicReasoner",
+    "openai": "optisight.reasoning.openai_client:OpenAIReasoner",
+}
+"""Registry: name -> ``module:Class``. ``heuristic`` takes ``(grounder, config=None, **options)``;
+``openai`` takes ``(config=None, http_client=None, **options)``; ``options`` are fields of the
+backend's config class."""
+
+
+def make_reasoner(name: str, **kwargs: Any) -> Reasoner:
+    """Build a reasoner by registry name; an unknown name lists the valid ones.
+
+    Args:
+        name: A key of :data:`REASONERS`.
+        **kwargs: Passed to the class.
+    """
+    try:
+        target = REASONERS[name]
+    except KeyError:
+        raise ConfigError(
+            f"unknown reasoner {name!r}; choose one of: {', '.join(sorted(REASONERS))}"
+        ) from None
+    module, cls = target.split(":")
+    return getattr(importlib.import_module(module), cls)(**kwargs)  # type: ignore[no-any-return]
