@@ -16,7 +16,16 @@ from collections.abc import Sequence
 from optisight import __version__
 from optisight.errors import ConfigError, OptiSightError
 
-COMMANDS: tuple[str, ...] = ("info", "scenarios")
+COMMANDS: tuple[str, ...] = (
+    "info",
+    "scenarios",
+    "run",
+    "eval",
+    "report",
+    "perceive",
+    "serve",
+    "models",
+)
 """Subcommand modules under ``optisight.cli``, in help order."""
 
 

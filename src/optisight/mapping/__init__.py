@@ -1,1 +1,19 @@
-"""mapping package."""
+"""Local obstacle mapping from the agent's own depth images (layer 1; numpy/scipy only).
+
+The map never reads simulator ground truth: only depth, intrinsics and ``T_world_camera``.
+"""
+
+from optisight.mapping.config import CellClass, ObstacleMapConfig
+from optisight.mapping.evidence import FrameEvidence, frame_evidence, lift_depth
+from optisight.mapping.obstacle_map import ObstacleMap
+from optisight.mapping.render import render_map
+
+__all__ = [
+    "CellClass",
+    "FrameEvidence",
+    "ObstacleMap",
+    "ObstacleMapConfig",
+    "frame_evidence",
+    "lift_depth",
+    "render_map",
+]

@@ -1,0 +1,139 @@
+"""``optisight run``: one episode from start to finish, with every output recorded.
+
+    optisight run --scenario ID [--seed N] [--grounder NAME] [--reasoner NAME]
+                  [--vlm-url URL --vlm-model NAME] [--serve ...] --out DIR [--video]
+
+Writes ``trace.jsonl``, ``metrics.json`` (scenario id, seed, the full resolved config),
+``trajectory.png`` and, with ``--video``, ``episode.mp4``. ``--scenario`` also takes the path
+of a scenario file (external Habitat scenes, see docs/habitat.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from optisight.cli.options import add_agent_options, run_config_from_args
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``run`` command."""
+    p = subparsers.add_parser("run", help="run one episode and record trace, metrics and plots")
+    p.add_argument("--scenario", required=True, help="scenario id (or a scenario file path)")
+    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--video", action="store_true", help="also write episode.mp4")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    s = p.add_argument_group("local perception server (--serve)")
+    s.add_argument("--serve", action="store_true",
+                   help="start a local perception server for this run and use it for grounding "
+                        "(and reasoning when --serve-vlm is given); stopped at the end")
+    s.add_argument("--serve-vlm", default="none", help="VLM for the local server (hub id or path)")
+    s.add_argument("--serve-detector", default="IDEA-Research/grounding-dino-tiny")
+    s.add_argument("--serve-segmenter", default="facebook/sam2.1-hiera-tiny")
+    s.add_argument("--serve-device", default="auto")
+    s.add_argument("--serve-arg", action="append", default=[], metavar="ARG",
+                   help="extra argument passed to `optisight serve` (repeatable)")
+    add_agent_options(p)
+    p.set_defaults(func=_run)
+
+
+def load_scenario(ref: str) -> Any:
+    """A scenario by id, or from a scenario file when ``ref`` is an existing path."""
+    path = Path(ref)
+    if path.suffix in (".json", ".yaml", ".yml") and path.exists():
+        from optisight.sim.habitat.external import load_scenario_file
+
+        return load_scenario_file(path)
+    from optisight.scenarios.suites import get_scenario
+
+    return get_scenario(ref)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from optisight.evaluation.runner import EpisodeHooks, run_episode
+    from optisight.reports.episode import episode_artefacts
+    from optisight.reports.video import VideoRecorder
+
+    scenario = load_scenario(args.scenario)
+    cfg = run_config_from_args(args)
+    video = VideoRecorder() if args.video else None
+    progress = None if args.quiet else _Progress()
+
+    def on_step(obs: Any, decision: Any, result: Any, overlay: dict[str, Any]) -> None:
+        if progress is not None:
+            progress(decision, result)
+        if video is not None:
+            video(obs, decision, result, overlay)
+
+    def on_end(record: Any, events: list[dict[str, Any]], out_dir: Path) -> dict[str, str]:
+        artefacts = episode_artefacts(record, events, out_dir)
+        if video is not None and video.write(out_dir / "episode.mp4") is not None:
+            artefacts["video"] = "episode.mp4"
+        return artefacts
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    with contextlib.ExitStack() as stack:
+        if args.serve:
+            cfg = _with_local_server(args, cfg, stack)
+        record = run_episode(scenario, args.seed, cfg, args.out, EpisodeHooks(on_step, on_end))
+    if progress is not None:
+        progress.end()
+    m = record.metrics
+    if record.error:
+        print(record.error, file=sys.stderr)
+    if m is None:
+        print(f"episode failed before any metric could be computed; see {args.out}/trace.jsonl")
+        return 1
+    print(
+        f"{scenario.id} seed {args.seed}: {m.outcome}  steps {m.total_steps}  "
+        f"distance {m.total_distance_m:.2f} m  collisions {m.collisions}  "
+        f"reasoner requests {m.reasoner_requests} (VLM {m.vlm_requests})  SPL {m.spl:.2f}"
+    )
+    if not record.used_vlm:
+        print("note: no VLM was used (heuristic reasoner answering from the grounder)")
+    if record.grounder_is_oracle:
+        print("note: the grounder is the sim-semantic ORACLE (ground-truth masks)")
+    print(f"outputs: {args.out}")
+    return 0 if m.success else 1
+
+
+def _with_local_server(args: argparse.Namespace, cfg: Any, stack: contextlib.ExitStack) -> Any:
+    from optisight.perception.server_process import ServerProcess
+
+    server_args = [
+        "--vlm", args.serve_vlm, "--detector", args.serve_detector,
+        "--segmenter", args.serve_segmenter, "--device", args.serve_device, *args.serve_arg,
+    ]
+    server = stack.enter_context(ServerProcess(server_args))
+    changes: dict[str, Any] = {
+        "grounder": "remote",
+        "grounder_options": {**cfg.grounder_options, "url": server.url},
+    }
+    if args.serve_vlm != "none":
+        changes["reasoner"] = "openai"
+        changes["reasoner_options"] = {**cfg.reasoner_options, "base_url": f"{server.url}/v1"}
+    return replace(cfg, **changes)
+
+
+class _Progress:
+    """One status line on stderr: state, step, collisions."""
+
+    def __init__(self) -> None:
+        self.collisions = 0
+
+    def __call__(self, decision: Any, result: Any) -> None:
+        self.collisions += int(result.collided)
+        obs = result.observation
+        sys.stderr.write(
+            f"\r{decision.state.value:>8}  step {obs.step:4d}  t={obs.time_s:6.1f}s  "
+            f"collisions {self.collisions}   "
+        )
+        sys.stderr.flush()
+
+    def end(self) -> None:
+        sys.stderr.write("\n")

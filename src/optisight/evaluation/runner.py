@@ -1,0 +1,263 @@
+"""Run one episode: the composition root of simulator, oracle, policy and trace.
+
+Trace event types written by this module: ``episode_start``, ``decision``, ``transition``,
+``step``, ``episode_end``; policies add their own (``reasoner_request``, ``reasoner_reply``,
+``grounder_call``, ``recovery``, ``plan`` ...).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import platform
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from optisight import __version__
+from optisight.agent.base import Decision, Policy
+from optisight.errors import OptiSightError
+from optisight.evaluation.config import RunConfig
+from optisight.evaluation.metrics import MetricsOracle, compute_metrics
+from optisight.evaluation.records import EpisodeRecord, config_hash
+from optisight.evaluation.trace import TraceWriter
+from optisight.scenarios.scenario import Scenario
+from optisight.sim.base import Simulator
+from optisight.types import Observation, StepResult
+
+log = logging.getLogger(__name__)
+
+MAX_IDLE_DECISIONS = 64
+"""Consecutive decisions without an action before the loop declares the policy stuck."""
+
+
+class PolicyStuckError(OptiSightError, RuntimeError):
+    """The policy made too many decisions in a row without acting."""
+
+
+@dataclass
+class EpisodeHooks:
+    """Optional callbacks for outputs the evaluation layer does not draw itself.
+
+    Attributes:
+        on_step: Called after each executed action with (observation before the action, the
+            decision, the step result, the policy's overlay — ``policy.overlay()`` if it has one:
+            detections, waypoints and target for drawing).
+        on_end: Called once with (record, trace events, output folder) to write artefacts;
+            returns a mapping of artefact name -> path relative to the folder.
+    """
+
+    on_step: Callable[[Observation, Decision, StepResult, dict[str, Any]], None] | None = None
+    on_end: Callable[[EpisodeRecord, list[dict[str, Any]], Path], dict[str, str]] | None = None
+
+
+def make_oracle(scenario: Scenario, seed: int, sim: Simulator) -> MetricsOracle:
+    """The oracle for metrics: the navmesh oracle of the simulator for external Habitat scenes,
+    else the occupancy-grid oracle of the scenario's scene."""
+    if getattr(scenario, "external", None) is not None:
+        return sim.navmesh_oracle()  # type: ignore[attr-defined, no-any-return]
+    from optisight.sim.oracle import Oracle
+
+    return Oracle(
+        scenario.scene(seed),
+        robot_radius_m=sim.config.robot_radius_m,
+        success_margin_m=scenario.success_margin_m,
+    )
+
+
+def versions() -> dict[str, str]:
+    """Versions that matter for reproducing a run."""
+    import mujoco
+    import numpy
+
+    return {
+        "optisight": __version__,
+        "python": platform.python_version(),
+        "numpy": numpy.__version__,
+        "mujoco": mujoco.__version__,
+    }
+
+
+def run_episode(
+    scenario: Scenario,
+    seed: int,
+    config: RunConfig | None = None,
+    out_dir: Path | None = None,
+    hooks: EpisodeHooks | None = None,
+) -> EpisodeRecord:
+    """Run one episode and return its record.
+
+    Writes ``trace.jsonl`` (flushed per event) and ``metrics.json`` into ``out_dir`` when
+    given. A crash inside the episode is caught and recorded (with its traceback); the metrics
+    are still computed from the partial trace.
+    """
+    from optisight.evaluation.policies import make_policy
+    from optisight.sim.registry import make_simulator
+
+    cfg = (config or RunConfig()).resolved()
+    identity = cfg.identity()
+    chash = config_hash(identity)
+    hooks = hooks or EpisodeHooks()
+    trace = TraceWriter(out_dir / "trace.jsonl" if out_dir else None)
+    sim: Simulator | None = None
+    policy: Policy | None = None
+    oracle: MetricsOracle | None = None
+    error: str | None = None
+    outcome = "truncated"
+    t0 = time.monotonic()
+    try:
+        sim = make_simulator(cfg.sim, scenario, cfg.sim_config)
+        obs, _ = sim.reset(seed=seed)
+        oracle = make_oracle(scenario, seed, sim)
+        policy = make_policy(cfg, scenario, seed, oracle)
+        trace(
+            {
+                "type": "episode_start",
+                "scenario_id": scenario.id,
+                "seed": seed,
+                "config_hash": chash,
+                "instruction": scenario.instruction,
+                "start_pose": [obs.pose.x_m, obs.pose.y_m, obs.pose.yaw_rad],
+                "agent": cfg.agent,
+                "grounder": cfg.grounder,
+                "reasoner": cfg.reasoner,
+            }
+        )
+        policy.reset(obs, scenario.instruction, trace)
+        outcome = _loop(sim, policy, obs, scenario, cfg, trace, hooks)
+    except Exception:  # noqa: BLE001 - a crashed episode is a record, not a crash of the run
+        error = traceback.format_exc()
+        outcome = "error"
+        log.error("episode %s seed %d crashed:\n%s", scenario.id, seed, error)
+    finally:
+        for closer in (policy, sim):
+            if closer is not None:
+                try:
+                    closer.close()
+                except Exception:  # noqa: BLE001
+                    log.exception("close failed")
+    wall = time.monotonic() - t0
+
+    metrics = None
+    if oracle is not None and any(e["type"] == "episode_start" for e in trace.events):
+        try:
+            metrics = compute_metrics(trace.events, oracle, wall_time_s=wall, outcome_hint=outcome)
+        except Exception:  # noqa: BLE001
+            error = (error or "") + traceback.format_exc()
+    trace({"type": "episode_end", "outcome": metrics.outcome if metrics else "error"})
+    trace.close()
+    record = EpisodeRecord(
+        scenario_id=scenario.id,
+        category=scenario.category.value,
+        seed=seed,
+        config=identity,
+        config_hash=chash,
+        agent=cfg.agent,
+        grounder=cfg.grounder,
+        grounder_is_oracle=cfg.grounder == "sim-semantic",
+        reasoner=cfg.reasoner,
+        used_vlm=any(e.get("used_vlm") for e in trace.events if e["type"] == "reasoner_reply"),
+        metrics=metrics,
+        trajectory=[
+            list(map(float, e["start_pose" if e["type"] == "episode_start" else "pose"]))
+            for e in trace.events
+            if e["type"] in ("episode_start", "step")
+        ],
+        error=error,
+        versions=versions(),
+    )
+    if out_dir is not None:
+        artefacts = {"trace": "trace.jsonl", "metrics": "metrics.json"}
+        if hooks.on_end is not None:
+            try:
+                artefacts.update(hooks.on_end(record, trace.events, out_dir))
+            except Exception:  # noqa: BLE001 - artefacts never lose the record
+                log.exception("writing artefacts for %s seed %d failed", scenario.id, seed)
+        record = _with_artefacts(record, artefacts)
+        (out_dir / "metrics.json").write_text(
+            json.dumps(
+                {
+                    "scenario_id": scenario.id,
+                    "seed": seed,
+                    "config": cfg.to_dict(),
+                    "config_hash": chash,
+                    "metrics": record.to_dict()["metrics"],
+                    "error": error,
+                    "versions": record.versions,
+                },
+                indent=2,
+                sort_keys=True,
+            )
+        )
+    return record
+
+
+def _loop(
+    sim: Simulator,
+    policy: Policy,
+    obs: Observation,
+    scenario: Scenario,
+    cfg: RunConfig,
+    trace: TraceWriter,
+    hooks: EpisodeHooks,
+) -> str:
+    budget = min(scenario.step_budget, cfg.agent_config.max_actions)
+    steps = idle = 0
+    last: StepResult | None = None
+    while steps < budget:
+        decision = policy.act(obs, last)
+        trace({"type": "decision", "step": steps, **decision.to_dict()})
+        if decision.next_state != decision.state:
+            trace(
+                {
+                    "type": "transition",
+                    "step": steps,
+                    "from": decision.state.value,
+                    "to": decision.next_state.value,
+                    "reason": decision.reason,
+                }
+            )
+        if decision.action is None:
+            if decision.done:
+                return "stopped"
+            idle += 1
+            if idle > MAX_IDLE_DECISIONS:
+                raise PolicyStuckError(f"{idle} decisions in a row without an action")
+            continue
+        idle = 0
+        prev = sim.pose
+        result = sim.step(decision.action)
+        steps += 1
+        pose = result.observation.pose
+        trace(
+            {
+                "type": "step",
+                "step": steps,
+                "state": decision.state.value,
+                "action": decision.action.to_dict(),
+                "pose": [pose.x_m, pose.y_m, pose.yaw_rad],
+                "prev_pose": [prev.x_m, prev.y_m, prev.yaw_rad],
+                "collided": result.collided,
+                "t_sim_s": result.observation.time_s,
+                "dt_sim_s": result.observation.time_s - obs.time_s,
+                "tilt_rad": result.observation.camera_tilt_rad,
+            }
+        )
+        if hooks.on_step is not None:
+            overlay = getattr(policy, "overlay", None)
+            hooks.on_step(obs, decision, result, overlay() if callable(overlay) else {})
+        obs, last = result.observation, result
+        if decision.done or result.terminated:
+            return "stopped"
+        if result.truncated:
+            return "truncated"
+    return "truncated"
+
+
+def _with_artefacts(record: EpisodeRecord, artefacts: dict[str, str]) -> EpisodeRecord:
+    from dataclasses import replace
+
+    return replace(record, artefacts=artefacts)

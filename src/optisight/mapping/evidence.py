@@ -1,0 +1,165 @@
+"""Turn one depth image into per-cell evidence on a floor grid (pure numpy).
+
+Each valid depth pixel (subsampled by ``depth_stride``) is lifted into the world with the
+observation's own ``T_world_camera``. By its height ``z`` above the floor a point is:
+
+* floor (``|z| <= floor_tolerance_m``): its cell is seen free, and so are the cells just before
+  it along the ray, where the ray runs lower than ``carve_below_m`` (a ray higher up may pass
+  over a low obstacle, so it proves nothing about the floor beneath it);
+* obstacle (``min_obstacle_height_m <= z <= max_obstacle_height_m``): its cell is hit;
+* tall (``structure_height_m < z <= ceiling_height_m``): its cell is marked as having shown
+  structure-height points (a wall or tall furniture once the cell is also occupied);
+* wall-high (``wall_height_m < z <= ceiling_height_m``): its cell is marked as having shown
+  points above door height (a wall, not furniture).
+
+Cells never reached by any of these stay unknown; in particular nothing is carved behind a
+hit, and the floor hidden under the camera's field of view stays unknown.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from optisight.mapping.config import ObstacleMapConfig
+from optisight.types import CameraIntrinsics
+
+
+@dataclass(frozen=True)
+class FrameEvidence:
+    """Evidence from one frame on a grid of ``n x n`` cells (flat indices ``iy * n + ix``).
+
+    Attributes:
+        hit: ``(n*n,) bool`` cells with obstacle-band points.
+        free: ``(n*n,) bool`` cells seen free (never also hit in the same frame).
+        tall: ``(n*n,) bool`` cells with points above the structure height.
+        wall: ``(n*n,) bool`` cells with points above the wall height.
+        height_idx: Flat cell index of every non-floor point kept, ``(M,)`` int.
+        height_z_m: Its height above the floor in metres, ``(M,)`` float.
+        points_used: Number of depth samples that produced any evidence.
+    """
+
+    hit: np.ndarray
+    free: np.ndarray
+    tall: np.ndarray
+    wall: np.ndarray
+    height_idx: np.ndarray
+    height_z_m: np.ndarray
+    points_used: int
+
+
+@functools.lru_cache(maxsize=16)
+def _normalized_rays(intrinsics: CameraIntrinsics, stride: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(x/z, y/z)`` of the subsampled pixel grid, cached per camera and stride."""
+    us = np.arange(0, intrinsics.width, stride, dtype=np.float64)
+    vs = np.arange(0, intrinsics.height, stride, dtype=np.float64)
+    rx = (us - intrinsics.cx) / intrinsics.fx
+    ry = (vs - intrinsics.cy) / intrinsics.fy
+    rx_grid, ry_grid = np.meshgrid(rx, ry)
+    rx_grid.setflags(write=False)
+    ry_grid.setflags(write=False)
+    return rx_grid, ry_grid
+
+
+def lift_depth(
+    depth_m: np.ndarray, intrinsics: CameraIntrinsics, T_world_camera: np.ndarray, stride: int
+) -> np.ndarray:
+    """World points ``(K, 3)`` of the finite, positive depth samples (every ``stride`` pixel).
+
+    The same transform as :func:`optisight.geometry.camera.transform_points` applied to
+    :func:`~optisight.geometry.camera.unproject` of the strided pixels, written out per
+    component: a ``(K, 3) @ (3, 3)`` matmul is many times slower for large ``K`` here.
+    """
+    d = np.asarray(depth_m)[::stride, ::stride]
+    rx, ry = _normalized_rays(intrinsics, stride)
+    valid = np.isfinite(d) & (d > 0)
+    z = d[valid].astype(np.float64)
+    x, y = rx[valid] * z, ry[valid] * z
+    T = np.asarray(T_world_camera, dtype=np.float64)
+    out = np.empty((z.size, 3))
+    for row in range(3):
+        out[:, row] = T[row, 0] * x + T[row, 1] * y + T[row, 2] * z + T[row, 3]
+    return out
+
+
+def frame_evidence(
+    depth_m: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    T_world_camera: np.ndarray,
+    origin_xy: np.ndarray,
+    n_cells: int,
+    config: ObstacleMapConfig,
+) -> FrameEvidence:
+    """Per-cell evidence of one depth image.
+
+    Args:
+        depth_m: ``(H, W) float32`` z-depth in metres (``inf`` = no hit).
+        intrinsics: The camera intrinsics.
+        T_world_camera: ``(4, 4)`` camera-to-world transform.
+        origin_xy: World ``(x, y)`` of the grid's lower-left corner, metres.
+        n_cells: Cells along each grid edge.
+        config: The map settings (height bands, range, stride, carving).
+
+    Returns:
+        The frame's evidence.
+    """
+    res = config.resolution_m
+    n2 = n_cells * n_cells
+    hit = np.zeros(n2, dtype=bool)
+    free = np.zeros(n2, dtype=bool)
+    tall = np.zeros(n2, dtype=bool)
+    wall = np.zeros(n2, dtype=bool)
+
+    p = lift_depth(depth_m, intrinsics, T_world_camera, config.depth_stride)
+    cam = np.asarray(T_world_camera, dtype=np.float64)[:3, 3]
+    dx, dy = p[:, 0] - cam[0], p[:, 1] - cam[1]
+    in_range = dx * dx + dy * dy <= config.max_range_m**2
+    p, dx, dy = p[in_range], dx[in_range], dy[in_range]
+    z = p[:, 2]
+
+    def cells(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ix = np.floor((x - origin_xy[0]) / res).astype(np.int64)
+        iy = np.floor((y - origin_xy[1]) / res).astype(np.int64)
+        inside = (ix >= 0) & (ix < n_cells) & (iy >= 0) & (iy < n_cells)
+        return iy[inside] * n_cells + ix[inside], inside
+
+    is_floor = np.abs(z) <= config.floor_tolerance_m
+    is_obstacle = (z >= config.min_obstacle_height_m) & (z <= config.max_obstacle_height_m)
+    is_tall = (z > config.structure_height_m) & (z <= config.ceiling_height_m)
+    keeps_height = (z >= config.min_obstacle_height_m) & (z <= config.ceiling_height_m)
+
+    idx, _ = cells(p[is_obstacle, 0], p[is_obstacle, 1])
+    hit[idx] = True
+    idx, _ = cells(p[is_tall, 0], p[is_tall, 1])
+    tall[idx] = True
+    is_wall = is_tall & (z > config.wall_height_m)
+    idx, _ = cells(p[is_wall, 0], p[is_wall, 1])
+    wall[idx] = True
+    height_idx, inside = cells(p[keeps_height, 0], p[keeps_height, 1])
+    height_z = z[keeps_height][inside].astype(np.float32)
+
+    # Floor points and the low tail of their rays.
+    fx, fy = p[is_floor, 0], p[is_floor, 1]
+    idx, _ = cells(fx, fy)
+    free[idx] = True
+    cam_h = float(cam[2])
+    if cam_h > config.carve_below_m and fx.size:
+        dist = np.hypot(dx[is_floor], dy[is_floor])
+        carve_len = dist * (config.carve_below_m / cam_h)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ux = np.where(dist > 0, dx[is_floor] / dist, 0.0)
+            uy = np.where(dist > 0, dy[is_floor] / dist, 0.0)
+        steps = math.ceil(config.max_range_m * config.carve_below_m / cam_h / res)
+        for k in range(1, steps + 1):
+            back = k * res
+            keep = carve_len >= back
+            if not keep.any():
+                break
+            idx, _ = cells(fx[keep] - back * ux[keep], fy[keep] - back * uy[keep])
+            free[idx] = True
+    free &= ~hit
+    used = int(is_floor.sum() + keeps_height.sum())
+    return FrameEvidence(hit, free, tall, wall, height_idx, height_z, used)

@@ -1,0 +1,89 @@
+"""One RGB-D observation lifted to world points for the depth-geometry grounder. Pure numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from optisight.perception.masks import pixel_grid, world_rays
+from optisight.perception.planes import WallLine
+from optisight.types import Observation
+
+
+class DepthFrame:
+    """One observation lifted to world points (subsampled), with lazily built full-res rays.
+
+    Args:
+        observation: Supplies depth, intrinsics and ``T_world_camera`` (never ground truth).
+        stride: Pixel subsampling of ``pts``/``rays``; ``0`` picks ``width // 160``.
+
+    Attributes:
+        origin: ``(3,)`` optical centre in the world.
+        rays: ``(h, w, 3)`` world rays of the subsampled pixels, scaled so ``t`` is z-depth.
+        valid: ``(h, w)`` finite, positive depth.
+        pts: ``(h, w, 3)`` world points (the origin where depth is invalid).
+    """
+
+    def __init__(self, observation: Observation, stride: int = 0) -> None:
+        self.obs = observation
+        k = observation.intrinsics
+        self.stride = stride or max(1, k.width // 160)
+        us, vs = pixel_grid(k, self.stride)
+        self.origin, self.rays = world_rays(k, observation.T_world_camera, us, vs)
+        d = observation.depth_m[:: self.stride, :: self.stride].astype(float)
+        self.valid = np.isfinite(d) & (d > 0)
+        self.depth = np.where(self.valid, d, 0.0)
+        self.pts = self.origin + self.depth[..., None] * self.rays
+        self.camera_xy = self.origin[:2]
+        self._full: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def full_rays(self) -> np.ndarray:
+        """Full-resolution rays (cached)."""
+        if self._full is None:
+            k = self.obs.intrinsics
+            us, vs = pixel_grid(k)
+            _, rays = world_rays(k, self.obs.T_world_camera, us, vs)
+            d = self.obs.depth_m.astype(float)
+            valid = np.isfinite(d) & (d > 0)
+            self._full = (rays, valid, np.where(valid, d, 0.0))
+        return self._full[0]
+
+    @property
+    def full_valid(self) -> np.ndarray:
+        """Full-resolution valid-depth mask (cached)."""
+        self.full_rays()
+        assert self._full is not None
+        return self._full[1]
+
+    def wall_coordinates(
+        self, wall: WallLine, rays: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(s, h, sd, hits, s_pt)`` of rays against a wall: where each ray crosses the plane
+        (``s`` along it, ``h`` height; ``hits`` where it does, in front of the camera), the
+        depth point's signed distance from the plane ``sd`` (+ toward the camera; ``-inf``
+        where depth is missing), the depth point's own position ``s_pt`` along the wall and its
+        height ``z_pt`` (``nan`` where depth is missing)."""
+        n, p0 = wall.normal_xy, wall.point_xy
+        if rays is self.rays:
+            depth, valid = self.depth, self.valid
+        else:
+            self.full_rays()
+            assert self._full is not None
+            _, valid, depth = self._full
+        denom = rays[..., :2] @ n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((p0 - self.origin[:2]) @ n) / denom
+        hits = np.isfinite(t) & (t > 0) & (t < 50.0)
+        X = self.origin + np.where(hits, t, 0.0)[..., None] * rays
+        s = (X[..., :2] - p0) @ wall.direction_xy
+        h = X[..., 2]
+        P = self.origin[:2] + depth[..., None] * rays[..., :2]
+        sd = np.where(valid, (P - p0) @ n, -np.inf)
+        s_pt = np.where(valid, (P - p0) @ wall.direction_xy, np.nan)
+        z_pt = np.where(valid, self.origin[2] + depth * rays[..., 2], np.nan)
+        return s, h, sd, hits, s_pt, z_pt
+
+    def upsample(self, small: np.ndarray) -> np.ndarray:
+        """A subsampled mask at full resolution (nearest neighbour)."""
+        k = self.obs.intrinsics
+        big = np.repeat(np.repeat(small, self.stride, axis=0), self.stride, axis=1)
+        return big[: k.height, : k.width]

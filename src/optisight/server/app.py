@@ -1,0 +1,376 @@
+"""The perception server: a FastAPI app factory and :func:`serve`.
+
+Endpoints:
+
+* ``GET /health`` — liveness and which models are loaded (no token needed).
+* ``GET /info`` — model ids, device, dtype, parameter bytes per model (plus CUDA allocated
+  bytes on a GPU), library versions, wire ``api_version`` and the limits in force.
+* ``GET /v1/models`` and ``POST /v1/chat/completions`` — OpenAI-compatible VLM chat
+  (:mod:`optisight.server.chat`); 404 when started with ``--vlm none``.
+* ``POST /v1/ground`` — Grounding DINO + SAM / SAM 2, or SAM 3 (:mod:`optisight.perception.wire`).
+
+Models are loaded once per process, in the lifespan startup, before the port accepts requests.
+There is no CORS middleware: browsers on other origins get no access.
+"""
+
+from __future__ import annotations
+
+import logging
+import platform
+import time
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from optisight import __version__
+from optisight.errors import PerceptionError, ReasonerError
+from optisight.perception.codec import CodecError, decode_image
+from optisight.perception.wire import (
+    WIRE_API_VERSION,
+    GroundRequest,
+    GroundResponse,
+    ImageSize,
+    WireDetection,
+    WireMask,
+    error_body,
+)
+from optisight.server.chat import ChatRequest, complete, to_backend_messages
+from optisight.server.guard import ApiError, GuardMiddleware, WorkLimiter
+from optisight.server.settings import ServerSettings
+
+logger = logging.getLogger(__name__)
+
+MAX_IMAGE_PIXELS = 4096 * 4096
+"""Largest decoded image accepted by either endpoint."""
+
+
+@dataclass
+class LoadedModels:
+    """The backends one process holds (either may be ``None`` when disabled)."""
+
+    vlm: Any = None
+    grounding: Any = None
+
+
+def load_models(settings: ServerSettings) -> LoadedModels:
+    """Load every configured model once (imports torch/transformers here, lazily).
+
+    Raises:
+        MissingExtraError: torch / transformers are missing.
+        ConfigError: A checkpoint that does not load.
+    """
+    from optisight.server.runtime import require_torch, set_threads
+
+    require_torch("the perception server")
+    set_threads(settings.threads)
+    models = LoadedModels()
+    if settings.grounding_enabled:
+        from optisight.server.models.grounding import GroundingBackend, GroundingModelsConfig
+
+        models.grounding = GroundingBackend(
+            GroundingModelsConfig(
+                detector=settings.detector,
+                segmenter=settings.segmenter,
+                sam3=settings.sam3,
+                device=settings.device,
+                dtype=settings.dtype,
+            )
+        )
+    if settings.vlm:
+        from optisight.server.models.vlm import VlmBackend, VlmConfig
+
+        models.vlm = VlmBackend(
+            VlmConfig(
+                model=settings.vlm,
+                device=settings.device,
+                dtype=settings.dtype,
+                trust_remote_code=settings.trust_remote_code,
+                max_image_side=settings.max_image_side,
+            )
+        )
+    return models
+
+
+def _loc_to_param(loc: tuple[Any, ...]) -> str:
+    """A dotted field path from a pydantic error location, without union/type tags.
+
+    >>> loc = ("body", "messages", 0, "content", "list[x]", 1)
+    >>> _loc_to_param(loc + ("image_url", "image_url", "url"))
+    'messages[0].content[1].image_url.url'
+    """
+    out = ""
+    last: Any = None
+    for part in loc[1:] if loc and loc[0] == "body" else loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif "[" in str(part) or str(part) in {"str", "list", "dict", "ImageUrl"} or part == last:
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+        last = part
+    return out or "body"
+
+
+def _install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(ApiError)
+    async def _api_error(_: Request, exc: ApiError) -> JSONResponse:
+        return JSONResponse(exc.body(), status_code=exc.status, headers=exc.headers)
+
+    @app.exception_handler(RequestValidationError)
+    async def _invalid(_: Request, exc: RequestValidationError) -> JSONResponse:
+        errors = list(exc.errors())
+        errors.sort(key=lambda e: -len(e.get("loc", ())))
+        first = errors[0] if errors else {"loc": ("body",), "msg": "invalid request"}
+        param = _loc_to_param(tuple(first.get("loc", ())))
+        msg = f"{param}: {first.get('msg')}"
+        return JSONResponse(error_body(msg, "invalid_request_error", param), status_code=422)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(_: Request, exc: StarletteHTTPException) -> JSONResponse:
+        return JSONResponse(
+            error_body(str(exc.detail), "invalid_request_error"), status_code=exc.status_code
+        )
+
+    @app.exception_handler(Exception)
+    async def _unexpected(_: Request, exc: Exception) -> JSONResponse:
+        logger.exception("unhandled error")
+        return JSONResponse(
+            error_body(
+                f"internal error ({type(exc).__name__}); see the server log", "server_error"
+            ),
+            status_code=500,
+        )
+
+
+def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> Any:
+    """The ASGI app (FastAPI wrapped in the auth/size guard).
+
+    Args:
+        settings: Server settings.
+        models: Already-loaded backends (for tests); ``None`` loads them at startup.
+    """
+    limiter = WorkLimiter(
+        settings.max_concurrency, settings.request_timeout_s, settings.debug_delay_s
+    )
+    holder: dict[str, LoadedModels] = {}
+    started = int(time.time())
+
+    @asynccontextmanager
+    async def lifespan(_: FastAPI) -> AsyncIterator[None]:
+        holder["models"] = models if models is not None else load_models(settings)
+        logger.info("perception server ready: %s", _model_ids(holder["models"]))
+        try:
+            yield
+        finally:
+            limiter.shutdown()
+
+    app = FastAPI(
+        title="OptiSight perception server",
+        version=__version__,
+        lifespan=lifespan,
+        docs_url=None,
+        redoc_url=None,
+    )
+    _install_error_handlers(app)
+
+    def loaded() -> LoadedModels:
+        return holder["models"]
+
+    @app.get("/health")
+    async def health() -> dict[str, Any]:
+        return {
+            "status": "ok",
+            "models": _model_ids(loaded()),
+            "in_flight": limiter.in_flight,
+            "api_version": WIRE_API_VERSION,
+        }
+
+    @app.get("/info")
+    async def info() -> dict[str, Any]:
+        return _info(settings, loaded())
+
+    @app.get("/v1/models")
+    async def list_models() -> dict[str, Any]:
+        data = []
+        if loaded().vlm is not None:
+            data.append(
+                {
+                    "id": settings.chat_model_id,
+                    "object": "model",
+                    "created": started,
+                    "owned_by": "optisight",
+                }
+            )
+        return {"object": "list", "data": data}
+
+    @app.post("/v1/chat/completions")
+    async def chat(req: ChatRequest, request: Request) -> JSONResponse:
+        vlm = loaded().vlm
+        if vlm is None:
+            raise ApiError(
+                404,
+                "invalid_request_error",
+                "chat is disabled: the server was started with --vlm none",
+            )
+        accepted = {settings.chat_model_id, settings.vlm, "default"}
+        if req.model not in accepted:
+            raise ApiError(
+                404,
+                "invalid_request_error",
+                f"model {req.model!r} is not served here; use {settings.chat_model_id!r}",
+                param="model",
+            )
+        max_new = min(
+            req.max_tokens or req.max_completion_tokens or settings.max_new_tokens,
+            settings.max_new_tokens_limit,
+        )
+
+        def job() -> tuple[dict[str, Any], dict[str, str]]:
+            t0 = time.perf_counter()
+            try:
+                msgs = to_backend_messages(req.messages, MAX_IMAGE_PIXELS)
+            except ValueError as exc:
+                raise ApiError(422, "invalid_request_error", str(exc), param="messages") from None
+            t_decode = (time.perf_counter() - t0) * 1000.0
+            body, headers = complete(vlm, req, msgs, max_new)
+            timings = body["optisight"]["timings_ms"]
+            timings["decode"] = t_decode
+            timings["total"] = (time.perf_counter() - t0) * 1000.0
+            return body, headers
+
+        try:
+            body, headers = await limiter.run(job, delay=limiter.wants_delay(request.headers))
+        except ReasonerError as exc:
+            raise ApiError(500, "server_error", str(exc)) from None
+        return JSONResponse(body, headers=headers)
+
+    @app.post("/v1/ground", response_model=GroundResponse)
+    async def ground(req: GroundRequest, request: Request) -> GroundResponse:
+        backend = loaded().grounding
+        if backend is None:
+            raise ApiError(
+                404,
+                "invalid_request_error",
+                "grounding is disabled: start the server with --detector or --sam3",
+            )
+
+        def job() -> GroundResponse:
+            t0 = time.perf_counter()
+            try:
+                rgb = decode_image(req.image, max_pixels=MAX_IMAGE_PIXELS)
+            except CodecError as exc:
+                raise ApiError(422, "invalid_request_error", f"image: {exc}", "image") from None
+            t_decode = (time.perf_counter() - t0) * 1000.0
+            try:
+                out = backend.ground(
+                    rgb,
+                    req.prompts,
+                    box_threshold=req.box_threshold,
+                    text_threshold=req.text_threshold,
+                    return_masks=req.return_masks,
+                    max_detections=req.max_detections,
+                )
+            except PerceptionError as exc:
+                raise ApiError(422, "invalid_request_error", str(exc), "prompts") from None
+            dets = [
+                WireDetection(
+                    label=d.label,
+                    score=d.score,
+                    box_xyxy=d.box_xyxy,
+                    mask=None if d.mask is None else WireMask.from_array(d.mask),
+                )
+                for d in out.detections
+            ]
+            timings = {"decode": t_decode, **out.timings_ms}
+            timings["total"] = (time.perf_counter() - t0) * 1000.0
+            h, w = rgb.shape[:2]
+            return GroundResponse(
+                detections=dets,
+                image_size=ImageSize(width=w, height=h),
+                timings_ms=timings,
+                model=backend.model_ids,
+            )
+
+        return await limiter.run(job, delay=limiter.wants_delay(request.headers))
+
+    return GuardMiddleware(app, token=settings.token, max_body_bytes=settings.max_request_bytes)
+
+
+def _model_ids(models: LoadedModels) -> dict[str, str | None]:
+    ids: dict[str, str | None] = {"vlm": None, "detector": None, "segmenter": None, "sam3": None}
+    if models.vlm is not None:
+        ids["vlm"] = models.vlm.model_id
+    if models.grounding is not None:
+        ids.update(models.grounding.model_ids)
+    return ids
+
+
+def _info(settings: ServerSettings, models: LoadedModels) -> dict[str, Any]:
+    import torch
+    import transformers
+
+    memory: list[dict[str, Any]] = []
+    device = dtype = None
+    if models.grounding is not None:
+        memory += models.grounding.memory()
+        device, dtype = models.grounding.device, str(models.grounding.dtype)
+    if models.vlm is not None:
+        memory.append(models.vlm.memory())
+        device, dtype = models.vlm.device, str(models.vlm.dtype)
+    cuda = None
+    if torch.cuda.is_available() and device == "cuda":
+        cuda = {
+            "allocated_bytes": int(torch.cuda.memory_allocated()),
+            "reserved_bytes": int(torch.cuda.memory_reserved()),
+            "device_name": torch.cuda.get_device_name(),
+        }
+    return {
+        "api_version": WIRE_API_VERSION,
+        "models": _model_ids(models),
+        "memory": memory,
+        "device": device,
+        "dtype": dtype,
+        "cuda": cuda,
+        "versions": {
+            "optisight": __version__,
+            "torch": torch.__version__,
+            "transformers": transformers.__version__,
+            "python": platform.python_version(),
+        },
+        "limits": {
+            "max_request_bytes": settings.max_request_bytes,
+            "max_concurrency": settings.max_concurrency,
+            "request_timeout_s": settings.request_timeout_s,
+            "max_image_side": settings.max_image_side,
+            "max_new_tokens": settings.max_new_tokens,
+            "auth": settings.token is not None,
+        },
+    }
+
+
+def serve(settings: ServerSettings) -> None:
+    """Load the models and serve until SIGINT/SIGTERM (blocking).
+
+    Raises:
+        MissingExtraError: fastapi / uvicorn / torch / transformers are missing.
+    """
+    import uvicorn
+
+    from optisight.server.runtime import require_server_deps
+
+    require_server_deps("optisight serve")
+    app = create_app(settings, models=load_models(settings))
+    uvicorn.run(
+        app,
+        host=settings.host,
+        port=settings.port,
+        log_level="info",
+        access_log=False,
+        timeout_graceful_shutdown=5,
+    )

@@ -1,0 +1,1 @@
+"""Transformers backends of the perception server (import lazily: they import torch)."""
