@@ -17,6 +17,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
-from optisight.perception.grounded_sam import keep_triton_out  # noqa: E402
+from optisight.perception.grounded_sam import keep_triton_out
 
 keep_triton_out()

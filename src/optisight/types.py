@@ -241,7 +241,7 @@ class Observation:
     rgb: np.ndarray
     depth_m: np.ndarray
     intrinsics: CameraIntrinsics
-    T_world_camera: np.ndarray  # noqa: N815 - frame names are part of the convention
+    T_world_camera: np.ndarray
     pose: Pose
     camera_tilt_rad: float
     camera_height_m: float

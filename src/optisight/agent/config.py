@@ -39,7 +39,9 @@ class AgentConfig:
         rescan_every_steps: Navigate returns to Scan after this many control steps (paper: 15).
         goal_offset_m: The goal lies this far beyond the threshold (paper: 0.5 m).
         success_margin_m: The agent declares success once it believes it is this far past the
-            threshold.
+            threshold (the paper's 0.5 m, the same as the geometric success test) ...
+        success_buffer_m: ... plus this buffer, so a few centimetres of localization error do
+            not turn a believed success into a stop just short of the line.
         door_lost_steps: Navigate steps without re-observing the target before Recover is
             considered (informational; the target is kept in world coordinates).
         recover_backoff_m: How far Recover backs off after a collision.
@@ -64,7 +66,7 @@ class AgentConfig:
     explore_after_deg: float = 360.0
     explore_step_m: float = 0.25
     explore_moves_per_leg: int = 4
-    max_explore_legs: int = 6
+    max_explore_legs: int = 10
     find_passes: int = 3
     find_pan_deg: float = 3.0
     find_min_passes: int = 1
@@ -72,6 +74,7 @@ class AgentConfig:
     rescan_every_steps: int = 15
     goal_offset_m: float = 0.5
     success_margin_m: float = 0.5
+    success_buffer_m: float = 0.15
     door_lost_steps: int = 30
     recover_backoff_m: float = 0.25
     collision_mark_radius_m: float = 0.12
@@ -102,8 +105,11 @@ class AgentConfig:
         if unknown:
             raise ConfigError(f"unknown agent config keys: {unknown}; valid: {sorted(known)}")
         d = dict(d)
-        for key, sub in (("map", ObstacleMapConfig), ("planner", PlannerConfig),
-                         ("controller", ControllerConfig)):
+        for key, sub in (
+            ("map", ObstacleMapConfig),
+            ("planner", PlannerConfig),
+            ("controller", ControllerConfig),
+        ):
             if isinstance(d.get(key), dict):
                 d[key] = sub(**d[key])
         return cls(**d)

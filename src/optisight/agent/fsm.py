@@ -85,6 +85,7 @@ class OptiSightAgent:
         self.follower: WaypointFollower | None = None
         self.instruction = self.config.goal
         self._last_detections: list[Detection] = []
+        self._last_detections_step = -1
 
     # ---- Policy protocol --------------------------------------------------------------------
 
@@ -131,6 +132,7 @@ class OptiSightAgent:
         the reasoner's last sentence."""
         return {
             "detections": self._last_detections,
+            "detections_step": self._last_detections_step,
             "waypoints_xy": self.follower.remaining_xy if self.follower is not None else [],
             "door": self.belief.door,
             "reasoning": self.belief.notes.get("reasoning"),
@@ -200,10 +202,11 @@ class OptiSightAgent:
         t0 = time.perf_counter()
         try:
             dets = list(self.grounder.detect(obs, prompts))
-            error = None
+            # A fallback grounder answers for a failed primary; the failure is still recorded.
+            error = getattr(self.grounder, "last_error", None)
         except OptiSightError as exc:
             dets, error = [], f"{type(exc).__name__}: {exc}"
-        self._last_detections = dets
+        self._last_detections, self._last_detections_step = dets, obs.step
         self._emit(
             {
                 "type": "grounder_call",
@@ -226,7 +229,9 @@ class OptiSightAgent:
     def _search(self, obs: Observation) -> Decision:
         b, cfg = self.belief, self.config
         if abs(obs.camera_tilt_rad) > 1e-6 and b.reasoner_ticket is None:
-            return self._act(State.SEARCH, State.SEARCH, Action.tilt(0.0), "level the camera to search")
+            return self._act(
+                State.SEARCH, State.SEARCH, Action.tilt(0.0), "level the camera to search"
+            )
         if b.reasoner_ticket is None and not self._at_decision_point(obs):
             if b.sweep_turns_left > 0:
                 return self._sweep_turn(obs)
@@ -428,10 +433,15 @@ class OptiSightAgent:
         b, cfg = self.belief, self.config
         tilt = math.radians(cfg.scan_tilt_deg)
         if abs(obs.camera_tilt_rad - tilt) > 1e-6:
-            return self._act(State.SCAN, State.SCAN, Action.tilt(cfg.scan_tilt_deg), "tilt down to scan the floor")
+            return self._act(
+                State.SCAN,
+                State.SCAN,
+                Action.tilt(cfg.scan_tilt_deg),
+                "tilt down to scan the floor",
+            )
         if b.door is None:
             return self._goto(State.SCAN, State.SEARCH, "no target to plan for")
-        if signed_distance_past(b.door, obs.pose.xy) >= cfg.success_margin_m:
+        if self._believes_past(obs):
             return self._finish(State.SCAN)
         try:
             plan = self._plan(obs)
@@ -440,7 +450,7 @@ class OptiSightAgent:
         b.plan = plan
         self.follower = self._follower(plan.waypoints_xy, obs)
         b.steps_since_scan = 0
-        b.notes["plan_map_version"] = self.map.version
+        b.notes["plan_checkable"] = self._path_still_clear(obs, force=True)
         self._emit({"type": "plan", "step": obs.step, **plan.to_dict()})
         if plan.kind == "direct":
             b.pending.append((Action.tilt(0.0), "path is direct: restore the camera"))
@@ -456,7 +466,10 @@ class OptiSightAgent:
         near_axis = before > -0.7 and abs(lateral) < max(0.1, door.width_m / 2 - 0.25)
         target = door.center_xy if near_axis else approach
         plan = self.planner.plan(obs.pose.xy, target, self.map, margin_scale=b.margin_scale)
-        tail = [door.center_xy, door.goal_xy + 0.1 * door.normal_xy]
+        tail = [
+            door.center_xy,
+            door.goal_xy + (0.1 + self.config.success_buffer_m) * door.normal_xy,
+        ]
         plan = plan.extended(np.asarray(tail))
         sig = route_signature(plan.waypoints_xy)
         if sig in b.blocked_routes:
@@ -469,7 +482,7 @@ class OptiSightAgent:
         b, cfg = self.belief, self.config
         if b.door is None or self.follower is None:
             return self._goto(State.NAVIGATE, State.SEARCH, "no target or plan")
-        if signed_distance_past(b.door, obs.pose.xy) >= cfg.success_margin_m:
+        if self._believes_past(obs):
             return self._finish(State.NAVIGATE)
         if b.steps_since_scan >= cfg.rescan_every_steps:
             return self._goto(
@@ -484,7 +497,9 @@ class OptiSightAgent:
             b.blocked_rescans += 1
             if b.blocked_rescans > 2:
                 b.blocked_rescans = 0
-                return self._enter_recover(State.NAVIGATE, "invalid path: blocked after replanning", obs, None)
+                return self._enter_recover(
+                    State.NAVIGATE, "invalid path: blocked after replanning", obs, None
+                )
             return self._goto(State.NAVIGATE, State.SCAN, "new obstacle on the path: replan")
         waypoint = self.follower.current
         action = self.controller.command(obs.pose, waypoint)
@@ -498,13 +513,20 @@ class OptiSightAgent:
             f"steer to waypoint {self.follower.index + 1}/{self.follower.total}",
         )
 
-    def _path_still_clear(self, obs: Observation) -> bool:
+    def _path_still_clear(self, obs: Observation, *, force: bool = False) -> bool:
         """Revalidate the remaining route on the updated map, up to the approach of the door
-        (the opening itself was measured by perception and its jambs are expected nearby)."""
-        if self.map.version == self.belief.notes.get("plan_map_version"):
+        (the opening itself was measured by perception and its jambs are expected nearby).
+
+        A plan that does not pass this check on the map it was made on (e.g. it starts by
+        leaving an inflated region) is not revalidated; the periodic re-scan replans it.
+        """
+        b = self.belief
+        if not force and (
+            not b.notes.get("plan_checkable") or self.map.version == b.notes.get("plan_map_version")
+        ):
             return True
-        self.belief.notes["plan_map_version"] = self.map.version
-        door = self.belief.door
+        b.notes["plan_map_version"] = self.map.version
+        door = b.door
         rest = self.follower.remaining_xy if self.follower is not None else np.zeros((0, 2))
         keep = [p for p in rest if signed_distance_past(door, p) < -0.45]
         if not keep:
@@ -512,8 +534,8 @@ class OptiSightAgent:
         return path_is_clear(
             np.vstack([obs.pose.xy[None], np.asarray(keep)]),
             self.map,
-            skip_start_m=0.3,
-            margin_scale=self.belief.margin_scale,
+            skip_start_m=0.5,
+            margin_scale=b.margin_scale,
         )
 
     def _follower(self, waypoints_xy: np.ndarray, obs: Observation) -> WaypointFollower:
@@ -524,12 +546,19 @@ class OptiSightAgent:
             self.controller,
         )
 
+    def _believes_past(self, obs: Observation) -> bool:
+        """Past the believed threshold by the margin, plus a buffer for localization error."""
+        cfg = self.config
+        margin = cfg.success_margin_m + cfg.success_buffer_m
+        return signed_distance_past(self.belief.door, obs.pose.xy) >= margin
+
     def _finish(self, state: State) -> Decision:
         return self._act(
             state,
             State.DONE,
             Action.stop(),
-            f"passed the threshold by >= {self.config.success_margin_m} m: stop",
+            f"passed the threshold by >= {self.config.success_margin_m} m "
+            f"(+{self.config.success_buffer_m} m buffer): stop",
             done=True,
             claimed_success=True,
         )
@@ -547,7 +576,7 @@ class OptiSightAgent:
             b.blocked_routes.append(route_signature(b.plan.waypoints_xy))
         if reason == "collision" and last is not None:
             heading = np.array([math.cos(obs.pose.yaw_rad), math.sin(obs.pose.yaw_rad)])
-            sign = 1.0 if last.info.get("direction", 1.0) >= 0 else -1.0
+            sign = -1.0 if last.info.get("action", {}).get("kind") == "move_backward" else 1.0
             point = obs.pose.xy + sign * heading * (self.config.map.robot_radius_m + 0.05)
             self.map.mark_obstacle(point, cfg.collision_mark_radius_m)
         elif reason.startswith("invalid path"):
@@ -557,7 +586,11 @@ class OptiSightAgent:
         )
         if b.recoveries > cfg.max_recoveries:
             return self._act(
-                state, State.DONE, Action.stop(), f"giving up after {b.recoveries - 1} recoveries", done=True
+                state,
+                State.DONE,
+                Action.stop(),
+                f"giving up after {b.recoveries - 1} recoveries",
+                done=True,
             )
         b.plan, self.follower = None, None
         if reason == "collision":
@@ -580,9 +613,13 @@ class OptiSightAgent:
         else:
             visible = False
         if b.door is not None and b.recoveries <= 2:
-            return self._goto(State.RECOVER, State.SCAN, "objective kept: replan with the new obstacle")
+            return self._goto(
+                State.RECOVER, State.SCAN, "objective kept: replan with the new obstacle"
+            )
         if visible:
-            return self._goto(State.RECOVER, State.FIND, "objective re-established: re-localize the target")
+            return self._goto(
+                State.RECOVER, State.FIND, "objective re-established: re-localize the target"
+            )
         b.door = None
         b.turned_deg = 0.0
         return self._goto(State.RECOVER, State.SEARCH, "target lost: search again")

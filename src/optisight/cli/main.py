@@ -17,6 +17,7 @@ from optisight import __version__
 from optisight.errors import ConfigError, OptiSightError
 
 COMMANDS: tuple[str, ...] = (
+    "demo",
     "info",
     "scenarios",
     "run",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from dataclasses import replace
 from typing import Any
 
@@ -39,6 +40,12 @@ def add_agent_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--vlm-model", default=None, help="model name the VLM server knows")
     g.add_argument("--reasoner-option", action="append", default=[], metavar="KEY=VALUE",
                    help="extra reasoner option (VALUE parsed as JSON when it can be); repeatable")
+    g.add_argument("--async-reasoning", action="store_true",
+                   help="run reasoner requests in the background while the robot keeps scanning "
+                        "(default: blocking, for reproducible timing)")
+    g.add_argument("--api-key", default=None,
+                   help="bearer token for the perception/VLM servers (else OPTISIGHT_API_KEY; "
+                        "never written to outputs)")
     g.add_argument("--sim", choices=SIMULATORS, default=None, help="simulator (default mujoco)")
     g.add_argument("--width", type=int, default=None, help="image width in pixels (default 320)")
     g.add_argument("--height", type=int, default=None,
@@ -64,6 +71,9 @@ def _key_values(pairs: list[str], option: str) -> dict[str, Any]:
 def run_config_from_args(args: argparse.Namespace, base: RunConfig | None = None) -> RunConfig:
     """The :class:`RunConfig` the parsed options describe (``base`` supplies the rest)."""
     cfg = base or RunConfig()
+    if getattr(args, "api_key", None):
+        # Secrets travel through the environment (worker processes inherit it), never the config.
+        os.environ["OPTISIGHT_API_KEY"] = args.api_key
     changes: dict[str, Any] = {}
     if args.agent:
         changes["agent"] = args.agent
@@ -99,6 +109,10 @@ def run_config_from_args(args: argparse.Namespace, base: RunConfig | None = None
         sim_cfg = replace(sim_cfg, width=args.width or sim_cfg.width,
                           height=args.height or sim_cfg.height)
     changes["sim_config"] = sim_cfg
+    agent_cfg = cfg.agent_config
     if args.max_actions is not None:
-        changes["agent_config"] = replace(cfg.agent_config, max_actions=args.max_actions)
+        agent_cfg = replace(agent_cfg, max_actions=args.max_actions)
+    if getattr(args, "async_reasoning", False):
+        agent_cfg = replace(agent_cfg, async_reasoning=True)
+    changes["agent_config"] = agent_cfg
     return replace(cfg, **changes)

@@ -29,15 +29,23 @@ def register(subparsers: Any) -> None:
     p.add_argument("--video", action="store_true", help="also write episode.mp4")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     s = p.add_argument_group("local perception server (--serve)")
-    s.add_argument("--serve", action="store_true",
-                   help="start a local perception server for this run and use it for grounding "
-                        "(and reasoning when --serve-vlm is given); stopped at the end")
+    s.add_argument(
+        "--serve",
+        action="store_true",
+        help="start a local perception server for this run and use it for grounding "
+        "(and reasoning when --serve-vlm is given); stopped at the end",
+    )
     s.add_argument("--serve-vlm", default="none", help="VLM for the local server (hub id or path)")
     s.add_argument("--serve-detector", default="IDEA-Research/grounding-dino-tiny")
     s.add_argument("--serve-segmenter", default="facebook/sam2.1-hiera-tiny")
     s.add_argument("--serve-device", default="auto")
-    s.add_argument("--serve-arg", action="append", default=[], metavar="ARG",
-                   help="extra argument passed to `optisight serve` (repeatable)")
+    s.add_argument(
+        "--serve-arg",
+        action="append",
+        default=[],
+        metavar="ARG",
+        help="extra argument passed to `optisight serve` (repeatable)",
+    )
     add_agent_options(p)
     p.set_defaults(func=_run)
 
@@ -106,8 +114,15 @@ def _with_local_server(args: argparse.Namespace, cfg: Any, stack: contextlib.Exi
     from optisight.perception.server_process import ServerProcess
 
     server_args = [
-        "--vlm", args.serve_vlm, "--detector", args.serve_detector,
-        "--segmenter", args.serve_segmenter, "--device", args.serve_device, *args.serve_arg,
+        "--vlm",
+        args.serve_vlm,
+        "--detector",
+        args.serve_detector,
+        "--segmenter",
+        args.serve_segmenter,
+        "--device",
+        args.serve_device,
+        *args.serve_arg,
     ]
     server = stack.enter_context(ServerProcess(server_args))
     changes: dict[str, Any] = {

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from itertools import pairwise
 from typing import Any, Protocol
 
 import numpy as np
@@ -105,7 +106,7 @@ def compute_metrics(
 def _densify(xy: np.ndarray, spacing_m: float) -> np.ndarray:
     """Points along a polyline at most ``spacing_m`` apart (vertices included)."""
     out = [xy[0]]
-    for a, b in zip(xy[:-1], xy[1:], strict=True):
+    for a, b in pairwise(xy):
         n = max(1, math.ceil(float(np.linalg.norm(b - a)) / spacing_m))
         out.extend(a + (b - a) * (i / n) for i in range(1, n + 1))
     return np.asarray(out)

@@ -128,7 +128,7 @@ def run_episode(
         )
         policy.reset(obs, scenario.instruction, trace)
         outcome = _loop(sim, policy, obs, scenario, cfg, trace, hooks)
-    except Exception:  # noqa: BLE001 - a crashed episode is a record, not a crash of the run
+    except Exception:
         error = traceback.format_exc()
         outcome = "error"
         log.error("episode %s seed %d crashed:\n%s", scenario.id, seed, error)
@@ -137,7 +137,7 @@ def run_episode(
             if closer is not None:
                 try:
                     closer.close()
-                except Exception:  # noqa: BLE001
+                except Exception:
                     log.exception("close failed")
     wall = time.monotonic() - t0
 
@@ -145,7 +145,7 @@ def run_episode(
     if oracle is not None and any(e["type"] == "episode_start" for e in trace.events):
         try:
             metrics = compute_metrics(trace.events, oracle, wall_time_s=wall, outcome_hint=outcome)
-        except Exception:  # noqa: BLE001
+        except Exception:
             error = (error or "") + traceback.format_exc()
     trace({"type": "episode_end", "outcome": metrics.outcome if metrics else "error"})
     trace.close()
@@ -174,7 +174,7 @@ def run_episode(
         if hooks.on_end is not None:
             try:
                 artefacts.update(hooks.on_end(record, trace.events, out_dir))
-            except Exception:  # noqa: BLE001 - artefacts never lose the record
+            except Exception:
                 log.exception("writing artefacts for %s seed %d failed", scenario.id, seed)
         record = _with_artefacts(record, artefacts)
         (out_dir / "metrics.json").write_text(

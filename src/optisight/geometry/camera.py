@@ -44,7 +44,7 @@ def rot_y(angle_rad: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def T_world_camera_from_pose(
+def T_world_camera_from_pose(  # noqa: N802 - frame names are part of the convention
     pose: Pose,
     camera_height_m: float,
     tilt_rad: float = 0.0,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -41,7 +42,67 @@ def distance_m(mask: np.ndarray, resolution_m: float) -> np.ndarray:
     (``inf`` everywhere if ``mask`` is empty)."""
     if not mask.any():
         return np.full(mask.shape, np.inf)
-    return ndimage.distance_transform_edt(~mask) * resolution_m
+    # The nearest-cell indices, then the distances from them in integers (exact, and cheaper
+    # than letting ``distance_transform_edt`` square and sum float index differences).
+    nearest = np.empty((2, *mask.shape), dtype=np.int32)
+    ndimage.distance_transform_edt(
+        ~mask, return_distances=False, return_indices=True, indices=nearest
+    )
+    rows, cols = _cell_indices(mask.shape)
+    d_rows = nearest[0] - rows
+    d_cols = nearest[1] - cols
+    d_rows *= d_rows
+    d_cols *= d_cols
+    d_rows += d_cols
+    return np.sqrt(d_rows, dtype=np.float64) * resolution_m
+
+
+@functools.lru_cache(maxsize=8)
+def _cell_indices(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """``(rows, cols)`` int32 index grids of ``shape`` (read-only, shared)."""
+    rows, cols = np.indices(shape, dtype=np.int32)
+    return readonly(rows), readonly(cols)
+
+
+def grow_square(mask: np.ndarray, k: int) -> np.ndarray:
+    """``mask`` dilated by a ``(2k+1) x (2k+1)`` square, clipped at the window edges.
+
+    The same as ``ndimage.maximum_filter(mask, size=2 * k + 1)`` (whose default reflecting
+    border never adds cells for a maximum), computed with shifted ORs: a few times faster on
+    the map's small boolean layers.
+
+    >>> m = np.zeros((5, 5), dtype=bool); m[0, 0] = True
+    >>> grow_square(m, 1).astype(int).sum(axis=0).tolist()
+    [2, 2, 0, 0, 0]
+    """
+    out = np.array(mask, dtype=bool, copy=True)
+    if k <= 0:
+        return out
+    rows = np.flatnonzero(out.any(axis=1))
+    if rows.size == 0:
+        return out
+    cols = np.flatnonzero(out.any(axis=0))
+    # Only cells within k of a set cell change: work on the bounding box grown by k.
+    box = (
+        slice(max(int(rows[0]) - k, 0), int(rows[-1]) + k + 1),
+        slice(max(int(cols[0]) - k, 0), int(cols[-1]) + k + 1),
+    )
+    _grow_in_place(out[box], k)
+    return out
+
+
+def _grow_in_place(a: np.ndarray, k: int) -> None:
+    """Dilate the boolean 2-D array ``a`` in place by a ``(2k+1)`` square (clipped)."""
+    for axis in (0, 1):
+        src = a.copy()
+        n = a.shape[axis]
+        for s in range(1, min(k, n - 1) + 1):
+            if axis == 0:
+                a[s:] |= src[:-s]
+                a[:-s] |= src[s:]
+            else:
+                a[:, s:] |= src[:, :-s]
+                a[:, :-s] |= src[:, s:]
 
 
 def readonly(a: np.ndarray) -> np.ndarray:

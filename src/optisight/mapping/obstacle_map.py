@@ -18,12 +18,17 @@ import logging
 from typing import Any, Literal
 
 import numpy as np
-from scipy import ndimage
 
 from optisight.errors import ConfigError
 from optisight.mapping.config import CellClass, ObstacleMapConfig
 from optisight.mapping.evidence import frame_evidence
-from optisight.mapping.layers import distance_m, long_regions, readonly, shift_cells
+from optisight.mapping.layers import (
+    distance_m,
+    grow_square,
+    long_regions,
+    readonly,
+    shift_cells,
+)
 from optisight.types import CameraIntrinsics, Observation
 
 logger = logging.getLogger(__name__)
@@ -329,7 +334,7 @@ class ObstacleMap:
         k = int(self.config.structure_neighbourhood_m / self.resolution_m + 1e-9)
         if k <= 0 or not evidence.any():
             return evidence
-        return ndimage.maximum_filter(evidence, size=2 * k + 1)
+        return grow_square(evidence, k)
 
     @property
     def obstacle(self) -> np.ndarray:
@@ -405,7 +410,7 @@ class ObstacleMap:
         def build() -> np.ndarray:
             if guard_cells > 0:
                 base = self.keep_out(0, margin_scale)
-                return ndimage.maximum_filter(base, size=2 * guard_cells + 1)
+                return grow_square(base, guard_cells)
             furniture_m, wall_m = self.inflation_radii_m(margin_scale)
             return (self.clearance_m("furniture") < furniture_m) | (
                 self.clearance_m("wall") < wall_m

@@ -10,7 +10,6 @@ new evidence puts an inflated cell on it.
 
 from __future__ import annotations
 
-import itertools
 from typing import Any
 
 import numpy as np
@@ -33,17 +32,50 @@ def polyline_samples(points_xy: Any, step_m: float) -> tuple[np.ndarray, np.ndar
     ([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]], [0.0, 0.5, 1.0])
     """
     p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
-    out = [p[:1]]
-    dist = [np.zeros(1)]
-    travelled = 0.0
-    for a, b in itertools.pairwise(p):
-        length = float(np.linalg.norm(b - a))
-        n = max(1, int(np.ceil(length / step_m)))
-        t = np.arange(1, n + 1) / n
-        out.append(a + t[:, None] * (b - a))
-        dist.append(travelled + t * length)
-        travelled += length
-    return np.concatenate(out), np.concatenate(dist)
+    samples, seg, t = segment_samples(p, step_m)
+    lengths = segment_lengths(p)
+    travelled = np.concatenate([np.zeros(1), np.cumsum(lengths)])
+    dist = travelled[seg] + t * lengths[seg] if len(seg) else np.zeros(0)
+    return np.concatenate([p[:1], samples]), np.concatenate([np.zeros(1), dist])
+
+
+def segment_lengths(points_xy: np.ndarray) -> np.ndarray:
+    """``(N-1,)`` lengths of the segments of an ``(N, 2)`` polyline (metres).
+
+    Computed as one dot product per segment, exactly like ``np.linalg.norm`` of each segment.
+    """
+    d = np.diff(points_xy, axis=0)
+    return np.sqrt(np.matmul(d[:, None, :], d[:, :, None])[:, 0, 0])
+
+
+def segment_samples(
+    points_xy: np.ndarray, step_m: float, skip_below_m: float | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points every ``<= step_m`` along each segment of a polyline, segment starts excluded.
+
+    Segment ``k`` from ``a`` to ``b`` of length ``L`` gets ``n = max(1, ceil(L / step_m))``
+    points ``a + (i / n) (b - a)``, ``i = 1 .. n``.
+
+    Args:
+        points_xy: ``(N, 2)`` vertices.
+        step_m: Largest spacing between samples.
+        skip_below_m: If given, segments shorter than this get no samples.
+
+    Returns:
+        ``(samples, segment, t)``: ``(M, 2)`` points, the index of each point's segment and
+        its fraction ``i / n`` along it.
+    """
+    p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    lengths = segment_lengths(p)
+    counts = np.maximum(1, np.ceil(lengths / step_m).astype(np.int64))
+    if skip_below_m is not None:
+        counts[lengths < skip_below_m] = 0
+    seg = np.repeat(np.arange(len(lengths)), counts)
+    first = np.cumsum(counts) - counts
+    i = np.arange(len(seg)) - first[seg] + 1
+    t = i / counts[seg]
+    samples = p[seg] + t[:, None] * (p[seg + 1] - p[seg])
+    return samples, seg, t
 
 
 def first_blocked(

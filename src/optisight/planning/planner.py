@@ -6,7 +6,6 @@ It plans on any :class:`~optisight.planning.grid.PlanningGrid` (the agent's own
 
 from __future__ import annotations
 
-import itertools
 import logging
 from typing import Any
 
@@ -14,11 +13,16 @@ import numpy as np
 from skimage.graph import MCP_Geometric
 
 from optisight.errors import PlanningError
-from optisight.planning.corridor import first_blocked, path_clearance_m, polyline_samples
+from optisight.planning.corridor import first_blocked, path_clearance_m, segment_samples
 from optisight.planning.grid import PlanningGrid
 from optisight.planning.plan import Blockage, Plan, PlannerConfig
 
 logger = logging.getLogger(__name__)
+
+_COARSE = 4
+"""Line-of-sight pre-test stride (points) in :func:`_last_clear`."""
+_FIRST_CHUNK = 4
+"""Targets in the first line-of-sight chunk of :func:`_last_clear` (then doubling)."""
 
 
 class WaypointPlanner:
@@ -155,25 +159,18 @@ class WaypointPlanner:
         radii: tuple[float, float],
     ) -> np.ndarray:
         """Minimum-cost 8-connected path of cell centres from start to goal, ``(K, 2)`` world."""
-        cfg = self.config
-        cost = np.ones(m.shape, dtype=np.float64)
-        for kind, radius in zip(("furniture", "wall"), radii, strict=True):
-            extra = m.clearance_m(kind) - radius
-            closeness = np.clip(1.0 - extra / cfg.preferred_clearance_m, 0.0, 1.0)
-            cost += cfg.clearance_weight * closeness**2
-        cost += cfg.unknown_cost * m.unknown
-        cost[keep] = np.inf
         s_cell = m.world_to_cell(start)
         g_cell = m.world_to_cell(goal)
         n = m.shape[0]
-        pad = int(np.ceil(cfg.search_margin_m / m.resolution_m))
+        pad = int(np.ceil(self.config.search_margin_m / m.resolution_m))
         lo = np.maximum(np.minimum(s_cell, g_cell) - pad, 0)
         hi = np.minimum(np.maximum(s_cell, g_cell) + pad + 1, n)
         windows = [(lo, hi)]
         if lo.any() or (hi < n).any():
             windows.append((np.zeros(2, dtype=np.int64), np.full(2, n)))
         for lo, hi in windows:
-            sub = cost[lo[1] : hi[1], lo[0] : hi[0]]
+            window = (slice(int(lo[1]), int(hi[1])), slice(int(lo[0]), int(hi[0])))
+            sub = self._cost(keep, m, radii, window)
             s_rc = (int(s_cell[1] - lo[1]), int(s_cell[0] - lo[0]))
             g_rc = (int(g_cell[1] - lo[1]), int(g_cell[0] - lo[0]))
             mcp = MCP_Geometric(sub, fully_connected=True, sampling=(m.resolution_m,) * 2)
@@ -189,6 +186,24 @@ class WaypointPlanner:
             f"{np.round(goal, 3).tolist()}: the goal is cut off by obstacles and their "
             f"margins on the current map; rescan from another view or replan later"
         )
+
+    def _cost(
+        self,
+        keep: np.ndarray,
+        m: PlanningGrid,
+        radii: tuple[float, float],
+        window: tuple[slice, slice],
+    ) -> np.ndarray:
+        """Cost per metre of the cells in ``window`` (rows, columns); ``inf`` in ``keep``."""
+        cfg = self.config
+        cost = np.ones(keep[window].shape, dtype=np.float64)
+        for kind, radius in zip(("furniture", "wall"), radii, strict=True):
+            extra = m.clearance_m(kind)[window] - radius
+            closeness = np.clip(1.0 - extra / cfg.preferred_clearance_m, 0.0, 1.0)
+            cost += cfg.clearance_weight * closeness**2
+        cost += cfg.unknown_cost * m.unknown[window]
+        cost[keep[window]] = np.inf
+        return cost
 
 
 def _clip_to_window(start: np.ndarray, goal: np.ndarray, m: PlanningGrid) -> np.ndarray:
@@ -229,16 +244,38 @@ def _simplify(path: np.ndarray, keep: np.ndarray, m: PlanningGrid) -> np.ndarray
     out = [path[0]]
     i, n = 0, len(path)
     while i < n - 1:
-        targets = path[i + 1 :]
-        span = float(np.max(np.linalg.norm(targets - path[i], axis=1)))
+        offsets = path[i + 1 :] - path[i]
+        span = float(np.max(np.linalg.norm(offsets, axis=1)))
         t = np.linspace(0.0, 1.0, max(2, int(np.ceil(span / step)) + 1))
-        pts = path[i] + t[None, :, None] * (targets - path[i])[:, None, :]
-        blocked = m.sample(keep, pts, outside=False).any(axis=1)
-        clear = np.flatnonzero(~blocked)
-        j = i + 1 + (int(clear[-1]) if clear.size else 0)
+        j = i + 1 + _last_clear(path[i], offsets, t, keep, m)
         out.append(path[j])
         i = j
     return np.asarray(out)
+
+
+def _last_clear(
+    origin: np.ndarray, offsets: np.ndarray, t: np.ndarray, keep: np.ndarray, m: PlanningGrid
+) -> int:
+    """The largest ``k`` whose segment ``origin -> origin + offsets[k]``, sampled at the
+    fractions ``t``, avoids ``keep`` (``0`` if none does).
+
+    Targets are tested from the last one backwards in chunks of doubling size, so the search
+    stops at the farthest visible target; within a chunk every ``_COARSE``-th point is tested
+    first, and only segments that pass are tested at every point.
+    """
+    hi, size = len(offsets), _FIRST_CHUNK
+    while hi > 0:
+        lo = max(hi - size, 0)
+        chunk = offsets[lo:hi]
+        pts = origin + t[None, :: _COARSE, None] * chunk[:, None, :]
+        candidates = np.flatnonzero(~m.sample(keep, pts, outside=False).any(axis=1))
+        if candidates.size:
+            pts = origin + t[None, :, None] * chunk[candidates, None, :]
+            clear = candidates[~m.sample(keep, pts, outside=False).any(axis=1)]
+            if clear.size:
+                return lo + int(clear[-1])
+        hi, size = lo, 2 * size
+    return 0
 
 
 def _resample(vertices: np.ndarray, spacing_m: float) -> np.ndarray:
@@ -248,13 +285,7 @@ def _resample(vertices: np.ndarray, spacing_m: float) -> np.ndarray:
     """
     if len(vertices) < 2:
         return vertices.copy()
-    pts = []
-    for a, b in itertools.pairwise(vertices):
-        length = float(np.linalg.norm(b - a))
-        if length < 1e-9:
-            continue
-        samples, _ = polyline_samples([a, b], spacing_m)
-        pts.append(samples[1:])
-    if not pts:
+    samples, _, _ = segment_samples(vertices, spacing_m, skip_below_m=1e-9)
+    if len(samples) == 0:
         return vertices[-1:].copy()
-    return np.concatenate(pts)
+    return samples

@@ -161,7 +161,9 @@ class WallSpec(_Spec):
         length = self.length_m
         if length < 1e-3:
             raise ValueError("wall has zero length")
-        spans = sorted((o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in self.openings)
+        spans = sorted(
+            (o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in self.openings
+        )
         prev_end = 0.0
         for lo, hi, o in spans:
             if lo < prev_end + 0.02 or hi > length - 0.02:
@@ -255,7 +257,8 @@ class GlassSpec(_Spec):
 
 
 class LightSpec(_Spec):
-    """A light. ``spot`` lights point down from ``position``; ``directional`` lights along ``direction``."""
+    """A light: ``spot`` lights shine from ``position`` along ``direction`` (down by default);
+    ``directional`` lights shine along ``direction``."""
 
     name: str = Field(min_length=1)
     kind: Literal["spot", "directional"] = "spot"
@@ -281,7 +284,7 @@ class SceneSpec(_Spec):
         ceiling: Whether to close the scene with a ceiling.
     """
 
-    schema_version: Literal[1] = SCHEMA_VERSION
+    schema_version: Literal[1] = 1
     name: str = Field(min_length=1)
     rooms: list[RoomSpec] = Field(min_length=1)
     walls: list[WallSpec] = Field(min_length=1)
@@ -409,7 +412,7 @@ def load_scene(path: str | Path) -> SceneSpec:
             data = yaml.safe_load(text)
         else:
             data = json.loads(text)
-    except Exception as exc:  # noqa: BLE001 - report any parse error uniformly
+    except Exception as exc:
         raise SceneSpecError(f"{p}: not valid {p.suffix.lstrip('.') or 'JSON'}: {exc}") from None
     try:
         return SceneSpec.model_validate(data)

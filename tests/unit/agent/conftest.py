@@ -1,0 +1,177 @@
+"""Tiny factories for the FSM handler tests: scripted roles and real MuJoCo observations.
+
+The scripted grounder and reasoner are test doubles of the two injected roles (they return the
+detections and replies a test gives them and record what they were asked); everything else —
+the agent, its map and planner, the simulator and its renderer — is the real code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import Any
+
+import pytest
+
+from optisight.agent.config import AgentConfig
+from optisight.agent.fsm import OptiSightAgent
+from optisight.perception.base import DOOR_PROMPTS, make_grounder
+from optisight.perception.door_target import DoorTarget
+from optisight.perception.localization import localize_door
+from optisight.reasoning.base import ReasonerContext
+from optisight.reasoning.schema import NextAction, Reply
+from optisight.scenarios.suites import get_scenario
+from optisight.sim.base import SimConfig
+from optisight.sim.mujoco.simulator import MujocoSimulator
+from optisight.types import Action, Detection, Observation, Pose, StepResult
+
+WIDTH, HEIGHT = 96, 72
+"""Render size of every observation in these tests (pixels)."""
+
+
+def reply(
+    visible: bool = False,
+    action: NextAction = NextAction.SCAN_AROUND,
+    reasoning: str = "scripted reply",
+    **kw: Any,
+) -> Reply:
+    """A parsed reasoner reply (``parse_ok=True``) unless ``kw`` says otherwise."""
+    kw.setdefault("parse_ok", True)
+    kw.setdefault("parse_mode", "json")
+    return Reply(
+        target_visible=visible, target_box=None, next_action=action, reasoning=reasoning, **kw
+    )
+
+
+@dataclass
+class ScriptedGrounder:
+    """Returns ``detections`` (or ``fn(observation)``) for every call and records the calls."""
+
+    detections: Sequence[Detection] = ()
+    fn: Callable[[Observation], list[Detection]] | None = None
+    name: str = "scripted"
+    is_oracle: bool = False
+    calls: list[tuple[int, tuple[str, ...]]] = field(default_factory=list)
+
+    def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
+        self.calls.append((observation.step, tuple(prompts)))
+        return self.fn(observation) if self.fn is not None else list(self.detections)
+
+
+@dataclass
+class ScriptedReasoner:
+    """Answers with the scripted replies in order, then ``default``; raises ``raises`` if set."""
+
+    replies: list[Reply] = field(default_factory=list)
+    default: Reply = field(default_factory=reply)
+    raises: Exception | None = None
+    name: str = "scripted"
+    uses_vlm: bool = False
+    calls: list[tuple[str, ReasonerContext]] = field(default_factory=list)
+
+    def ask(self, state: str, observation: Observation, context: ReasonerContext) -> Reply:
+        self.calls.append((state, context))
+        if self.raises is not None:
+            raise self.raises
+        return self.replies.pop(0) if self.replies else self.default
+
+
+class World:
+    """One simulator per scenario (scenes compile once), rendering at ``WIDTH x HEIGHT``."""
+
+    def __init__(self) -> None:
+        self._sims: dict[str, MujocoSimulator] = {}
+        self.sim_config = SimConfig(width=WIDTH, height=HEIGHT, render_segmentation=True)
+
+    def sim(self, scenario_id: str, pose: Pose, tilt_deg: float = 0.0) -> MujocoSimulator:
+        """The scenario's simulator, reset to ``pose`` with the camera at ``tilt_deg``."""
+        if scenario_id not in self._sims:
+            self._sims[scenario_id] = MujocoSimulator(get_scenario(scenario_id), self.sim_config)
+        sim = self._sims[scenario_id]
+        sim.reset(seed=0, options={"start_pose": pose})
+        if tilt_deg:
+            sim.step(Action.tilt(tilt_deg))
+        return sim
+
+    def observe(self, scenario_id: str, pose: Pose, tilt_deg: float = 0.0) -> Observation:
+        """A real rendered observation at ``pose``."""
+        return self.sim(scenario_id, pose, tilt_deg).observe()
+
+    def door_detection(self, scenario_id: str, pose: Pose) -> tuple[Observation, Detection]:
+        """The exit's detection by the (oracle) sim-semantic grounder from ``pose``."""
+        obs = self.observe(scenario_id, pose)
+        dets = make_grounder("sim-semantic").detect(obs, DOOR_PROMPTS)
+        assert dets, f"the exit is not visible from {pose}"
+        return obs, dets[0]
+
+    def door(self, scenario_id: str, pose: Pose) -> DoorTarget:
+        """The exit localized from ``pose`` (what Find would put into the belief)."""
+        target = localize_door(*reversed(self.door_detection(scenario_id, pose)))
+        assert target is not None and not target.partial
+        return target
+
+    def close(self) -> None:
+        for sim in self._sims.values():
+            sim.close()
+
+
+@pytest.fixture(scope="module")
+def world() -> Iterator[World]:
+    """Simulators shared by one test module."""
+    w = World()
+    yield w
+    w.close()
+
+
+@dataclass
+class Rig:
+    """An agent wired to scripted roles, with its trace events."""
+
+    agent: OptiSightAgent
+    grounder: Any
+    reasoner: Any
+    events: list[dict[str, Any]]
+
+    def of_type(self, kind: str) -> list[dict[str, Any]]:
+        return [e for e in self.events if e["type"] == kind]
+
+
+def make_rig(
+    obs: Observation,
+    grounder: Any = None,
+    reasoner: Any = None,
+    **config: Any,
+) -> Rig:
+    """A reset agent; ``config`` are :class:`AgentConfig` fields."""
+    grounder = grounder if grounder is not None else ScriptedGrounder()
+    reasoner = reasoner if reasoner is not None else ScriptedReasoner()
+    agent = OptiSightAgent(grounder, reasoner, AgentConfig(**config))
+    events: list[dict[str, Any]] = []
+    agent.reset(obs, "Get out of the room", events.append)
+    return Rig(agent, grounder, reasoner, events)
+
+
+def collided_result(obs: Observation, kind: str = "move_forward") -> StepResult:
+    """A step result that reports a blocked move, as the MuJoCo simulator does."""
+    return StepResult(
+        observation=obs,
+        collided=True,
+        terminated=False,
+        truncated=False,
+        info={"action": {"kind": kind, "amount": 0.25}, "moved_m": 0.0, "collided": True},
+    )
+
+
+@pytest.fixture
+def kit() -> SimpleNamespace:
+    """The factories of this folder (test modules cannot import conftest)."""
+    return SimpleNamespace(
+        reply=reply,
+        Grounder=ScriptedGrounder,
+        Reasoner=ScriptedReasoner,
+        rig=make_rig,
+        collided=collided_result,
+        WIDTH=WIDTH,
+        HEIGHT=HEIGHT,
+    )
