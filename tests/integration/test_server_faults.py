@@ -74,10 +74,19 @@ def _server(tiny: Path) -> ServerProcess:
     return ServerProcess(args, env=CHILD_ENV, startup_timeout_s=300)
 
 
+@pytest.fixture(scope="module")
+def server_process(tiny: Path) -> Iterator[ServerProcess]:
+    proc = _server(tiny)
+    yield proc
+    proc.close()
+
+
 @pytest.fixture()
-def server(tiny: Path) -> Iterator[ServerProcess]:
-    with _server(tiny) as proc:
-        yield proc
+def server(server_process: ServerProcess) -> ServerProcess:
+    """The module's server, started again only if an earlier test killed it."""
+    if not server_process.running:
+        server_process.start()
+    return server_process
 
 
 class CountingProxy:

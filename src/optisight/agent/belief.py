@@ -28,6 +28,8 @@ class Belief:
         explore_legs: Exploration legs done.
         find_targets: Door targets gathered by the current Find passes.
         find_pass: The current Find pass index.
+        find_misses: Passes of the current Find visit that localized nothing.
+        find_failures: Find visits in a row that ended without a target.
         steps_since_scan: Control steps in Navigate since the last Scan.
         recoveries: Times Recover was entered.
         recover_reason: Why Recover was entered.
@@ -51,6 +53,7 @@ class Belief:
     find_targets: list[Any] = field(default_factory=list)
     find_pass: int = 0
     find_misses: int = 0
+    find_failures: int = 0
     steps_since_scan: int = 0
     blocked_rescans: int = 0
     recoveries: int = 0

@@ -367,6 +367,11 @@ class OptiSightAgent:
             return True
         if not cfg.search_candidate_check or not self._novel_view(obs, 15.0):
             return False
+        fail_xy = b.notes.get("find_fail_xy")
+        if b.find_failures >= 2 and fail_xy is not None:
+            if float(np.linalg.norm(obs.pose.xy - fail_xy)) < 0.5:
+                return False  # candidates here could not be confirmed twice: move on first
+            b.find_failures = 0
         dets = self._detect(obs, DOOR_PROMPTS)
         return any(d.score >= cfg.search_candidate_score for d in dets)
 
@@ -419,10 +424,12 @@ class OptiSightAgent:
             b.door = door
             self._emit({"type": "door_target", "passes": len(b.find_targets), **_door_dict(door)})
             b.find_targets, b.find_pass, b.find_misses = [], 0, 0
-            b.turned_deg = 0.0
+            b.turned_deg, b.find_failures = 0.0, 0
             return self._goto(State.FIND, State.SCAN, "target localized in 3D")
         if b.find_pass >= cfg.find_passes:
             b.find_targets, b.find_pass, b.find_misses = [], 0, 0
+            b.find_failures += 1
+            b.notes["find_fail_xy"] = obs.pose.xy
             return self._goto(State.FIND, State.SEARCH, "target not confirmed; back to Search")
         pan = cfg.find_pan_deg * (1 if b.find_pass % 2 else -1) * (1 if b.find_pass < 2 else 2)
         return self._act(State.FIND, State.FIND, Action.turn(pan), "new view for the next pass")
@@ -462,7 +469,8 @@ class OptiSightAgent:
         door: DoorTarget = b.door
         approach = door.center_xy - 0.6 * door.normal_xy
         before = signed_distance_past(door, obs.pose.xy)
-        lateral = float(np.cross(door.normal_xy, obs.pose.xy - door.center_xy))
+        offset = obs.pose.xy - door.center_xy
+        lateral = float(door.normal_xy[0] * offset[1] - door.normal_xy[1] * offset[0])
         near_axis = before > -0.7 and abs(lateral) < max(0.1, door.width_m / 2 - 0.25)
         target = door.center_xy if near_axis else approach
         plan = self.planner.plan(obs.pose.xy, target, self.map, margin_scale=b.margin_scale)

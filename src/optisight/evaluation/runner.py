@@ -223,6 +223,7 @@ def _loop(
         if decision.action is None:
             if decision.done:
                 return "stopped"
+            last = None  # the policy has seen that step's result; do not hand it over again
             idle += 1
             if idle > MAX_IDLE_DECISIONS:
                 raise PolicyStuckError(f"{idle} decisions in a row without an action")

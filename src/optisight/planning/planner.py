@@ -21,7 +21,7 @@ logger = logging.getLogger(__name__)
 
 _COARSE = 4
 """Line-of-sight pre-test stride (points) in :func:`_last_clear`."""
-_FIRST_CHUNK = 4
+_FIRST_CHUNK = 16
 """Targets in the first line-of-sight chunk of :func:`_last_clear` (then doubling)."""
 
 

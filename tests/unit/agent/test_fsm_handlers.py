@@ -84,7 +84,7 @@ def test_search_asks_the_reasoner_and_follows_its_reply(
     d = rig.agent.act(obs, None)
     assert (d.state, d.next_state, d.action) == (State.SEARCH, next_state, action)
     assert words in d.reason and not d.done
-    (state, ctx), = rig.reasoner.calls
+    ((state, ctx),) = rig.reasoner.calls
     assert state == "search" and ctx.goal == "Get out of the room"
     assert ctx.image_size == (kit.WIDTH, kit.HEIGHT)
     assert [e["state"] for e in rig.of_type("reasoner_request")] == ["search"]
@@ -177,8 +177,15 @@ RAW = '{"target_visible": true, "next_action": "approach_target"} then go_ahead'
 FAILURES = {
     "unparsed": dict(
         replies=[
-            Reply(False, None, NextAction.SCAN_AROUND, "Could not parse.", False, "fallback",
-                  raw_text=RAW)
+            Reply(
+                False,
+                None,
+                NextAction.SCAN_AROUND,
+                "Could not parse.",
+                False,
+                "fallback",
+                raw_text=RAW,
+            )
         ]
     ),
     "transport": dict(replies=[Reply.failure(error="RemoteTimeout: no answer in 0.5 s")]),
@@ -207,15 +214,17 @@ def test_search_sweeps_after_a_failed_reply_and_never_acts_on_raw_text(world, ki
 )
 def test_find_fuses_passes_and_goes_to_scan(world, kit, passes, min_passes, pans, fused) -> None:
     obs, det = world.door_detection(SINGLE, SINGLE_FACING_EXIT)
-    rig = kit.rig(obs, grounder=kit.Grounder([det]), find_passes=passes,
-                  find_min_passes=min_passes)
+    rig = kit.rig(obs, grounder=kit.Grounder([det]), find_passes=passes, find_min_passes=min_passes)
     rig.agent.belief.state = State.FIND
     decisions = [rig.agent.act(obs, None) for _ in range(len(pans) + 1)]
     *pan, last = decisions
     assert [d.action.signed_turn_deg for d in pan] == pans
     assert all(d.reason == "new view for the next pass" for d in pan)
     assert (last.action, last.next_state, last.reason) == (
-        None, State.SCAN, "target localized in 3D")
+        None,
+        State.SCAN,
+        "target localized in 3D",
+    )
     (event,) = rig.of_type("door_target")
     assert event["passes"] == fused
     door = rig.agent.belief.door
@@ -331,8 +340,7 @@ def test_navigate_declares_success_past_the_threshold(world, kit, offset_m, done
 
 @pytest.mark.parametrize("every", [3, 15])
 def test_navigate_rescans_after_n_control_steps(world, kit, every) -> None:
-    rig, sim, obs = enter_navigate(world, kit, SINGLE, SINGLE_FACING_EXIT,
-                                   rescan_every_steps=every)
+    rig, sim, obs = enter_navigate(world, kit, SINGLE, SINGLE_FACING_EXIT, rescan_every_steps=every)
     decisions, _ = run(rig, sim, obs, 40, until=lambda d: d.next_state is not State.NAVIGATE)
     *steps, rescan = decisions
     assert len(steps) == every and all(d.action.is_motion for d in steps)
@@ -436,7 +444,6 @@ def test_max_recoveries_stops_the_episode(world, kit, bound) -> None:
     assert not last.claimed_success and f"giving up after {bound} recoveries" in last.reason
 
 
-@pytest.mark.xfail(strict=True, reason="a stale collided StepResult re-enters Recover (report)")
 def test_a_blocked_back_off_is_not_counted_again_after_recover(world, kit) -> None:
     sim = world.sim(TURN, Pose(0.8, 0.3, NORTH))  # the south wall 0.12 m behind
     obs = sim.observe()
@@ -447,6 +454,7 @@ def test_a_blocked_back_off_is_not_counted_again_after_recover(world, kit) -> No
     assert result.collided
     d = rig.agent.act(result.observation, result)
     assert d.action is None and d.state is State.RECOVER
-    # The episode loop asks again with the same (stale) step result after an internal transition.
-    rig.agent.act(result.observation, result)
+    # After an internal transition the episode loop asks again with no step result (the
+    # policy has already seen that one; see evaluation.runner._loop).
+    rig.agent.act(result.observation, None)
     assert rig.agent.belief.recoveries == 1

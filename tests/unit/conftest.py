@@ -1,4 +1,4 @@
-"""A tiny record factory shared by the evaluation tests."""
+"""Shared unit-test factories: episode records for the evaluation and report tests."""
 
 from __future__ import annotations
 
