@@ -86,6 +86,7 @@ class OptiSightAgent:
         self.instruction = self.config.goal
         self._last_detections: list[Detection] = []
         self._last_detections_step = -1
+        self._integrated_step = -1
 
     # ---- Policy protocol --------------------------------------------------------------------
 
@@ -96,7 +97,7 @@ class OptiSightAgent:
         self.belief = Belief()
         self.map = ObstacleMap(self.config.map)
         self.follower = None
-        self.belief.sweep_turns_left = 0
+        self._integrated_step = -1
         self._emit(
             {
                 "type": "agent_config",
@@ -113,8 +114,10 @@ class OptiSightAgent:
     def act(self, observation: Observation, last: StepResult | None) -> Decision:
         """One FSM tick."""
         b = self.belief
-        self.map.integrate(observation)
-        b.visit(observation.pose)
+        if observation.step != self._integrated_step:  # each frame enters the map once
+            self.map.integrate(observation)
+            b.visit(observation.pose)
+            self._integrated_step = observation.step
         if last is not None and last.collided and b.state is not State.RECOVER:
             b.pending.clear()
             return self._enter_recover(b.state, "collision", observation, last)

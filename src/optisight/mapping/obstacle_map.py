@@ -73,6 +73,7 @@ class ObstacleMap:
         self._recenters = 0
         self._version = 0
         self._cache: dict[str, Any] = {}
+        self._memo: dict[str, tuple[tuple[np.ndarray, ...], np.ndarray]] = {}
         if center_xy is not None:
             self.recenter(center_xy)
 
@@ -308,7 +309,11 @@ class ObstacleMap:
     def structure(self) -> np.ndarray:
         """``(ny, nx)`` bool: occupied cells with structure-height points seen in them or
         within ``structure_neighbourhood_m`` (walls, tall furniture)."""
-        return self._cached("structure", lambda: self.occupied & self._near(self._tall))
+        return self._cached(
+            "structure",
+            lambda: self.occupied & self._near(self._tall),
+            inputs=lambda: (self.occupied, self._tall),
+        )
 
     @property
     def wall(self) -> np.ndarray:
@@ -327,7 +332,9 @@ class ObstacleMap:
             core = s & (self._near(self._wall) | long_regions(self.occupied, self.config))
             return self.occupied & self._near(core)
 
-        return self._cached("wall", build)
+        return self._cached(
+            "wall", build, inputs=lambda: (self.occupied, self.structure, self._wall)
+        )
 
     def _near(self, evidence: np.ndarray) -> np.ndarray:
         """``evidence`` grown by ``structure_neighbourhood_m`` (square)."""
@@ -381,7 +388,9 @@ class ObstacleMap:
         if kind not in masks:
             raise ConfigError(f"kind must be one of {[*masks, 'any']}, got {kind!r}")
         return self._cached(
-            f"clearance_{kind}", lambda: distance_m(masks[kind](), self.resolution_m)
+            f"clearance_{kind}",
+            lambda: distance_m(masks[kind](), self.resolution_m),
+            inputs=lambda: (masks[kind](),),
         )
 
     @property
@@ -416,7 +425,12 @@ class ObstacleMap:
                 self.clearance_m("wall") < wall_m
             )
 
-        return self._cached(key, build)
+        def inputs() -> tuple[np.ndarray, ...]:
+            if guard_cells > 0:
+                return (self.keep_out(0, margin_scale),)
+            return (self.clearance_m("furniture"), self.clearance_m("wall"))
+
+        return self._cached(key, build, inputs=inputs)
 
     def is_traversable(self, xy: Any, margin_scale: float = 1.0) -> bool:
         """True if the robot centre may stand at ``xy``: outside the keep-out mask (points
@@ -504,9 +518,35 @@ class ObstacleMap:
         self._version += 1
         self._cache.clear()
 
-    def _cached(self, key: str, build: Any) -> np.ndarray:
+    def _cached(self, key: str, build: Any, inputs: Any = None) -> np.ndarray:
+        """The layer ``key`` of this version, built on first use.
+
+        With ``inputs`` (a callable returning the arrays the layer is a function of), the
+        layer built for an earlier version is reused while those arrays are unchanged: most
+        frames leave the occupied masks as they were, so their distance transforms and
+        keep-out masks need not be recomputed.
+        """
         value = self._cache.get(key)
-        if value is None:
+        if value is not None:
+            return value
+        if inputs is None:
             value = readonly(build())
-            self._cache[key] = value
+        else:
+            args = inputs()
+            memo = self._memo.get(key)
+            if memo is not None and _same_arrays(memo[0], args):
+                value = memo[1]
+            else:
+                value = build()
+                value.setflags(write=False)
+                self._memo[key] = (tuple(a.copy() if a.flags.writeable else a for a in args), value)
+        self._cache[key] = value
         return value
+
+
+def _same_arrays(old: tuple[np.ndarray, ...], new: tuple[np.ndarray, ...]) -> bool:
+    """True if the two tuples hold equal arrays (the same objects, or equal shape and content)."""
+    return len(old) == len(new) and all(
+        a is b or (a.shape == b.shape and np.array_equal(a, b))
+        for a, b in zip(old, new, strict=True)
+    )

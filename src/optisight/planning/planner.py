@@ -13,16 +13,16 @@ import numpy as np
 from skimage.graph import MCP_Geometric
 
 from optisight.errors import PlanningError
-from optisight.planning.corridor import first_blocked, path_clearance_m, segment_samples
+from optisight.planning.corridor import first_blocked, polyline_samples, segment_samples
 from optisight.planning.grid import PlanningGrid
 from optisight.planning.plan import Blockage, Plan, PlannerConfig
 
 logger = logging.getLogger(__name__)
 
-_COARSE = 4
+_COARSE = 8
 """Line-of-sight pre-test stride (points) in :func:`_last_clear`."""
-_FIRST_CHUNK = 16
-"""Targets in the first line-of-sight chunk of :func:`_last_clear` (then doubling)."""
+_FIRST_CHUNK = 4
+"""Candidates in the first full line-of-sight chunk of :func:`_last_clear` (then doubling)."""
 
 
 class WaypointPlanner:
@@ -103,13 +103,14 @@ class WaypointPlanner:
         path = np.vstack([start[None], waypoints])
         lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
         requested = np.asarray(goal_xy, dtype=float).reshape(2)
+        samples, _ = polyline_samples(path, obstacle_map.resolution_m / 2)  # as path_clearance_m
         return Plan(
             waypoints_xy=waypoints,
             kind=kind,  # type: ignore[arg-type]
             start_xy=(float(start[0]), float(start[1])),
             goal_xy=(float(requested[0]), float(requested[1])),
-            min_clearance_m=path_clearance_m(path, obstacle_map, "any"),
-            min_furniture_clearance_m=path_clearance_m(path, obstacle_map, "furniture"),
+            min_clearance_m=_min_clearance_m(samples, obstacle_map, "any"),
+            min_furniture_clearance_m=_min_clearance_m(samples, obstacle_map, "furniture"),
             length_m=float(lengths.sum()),
             blocked_by=blockage,
             reach_radius_m=cfg.reach_radius_m,
@@ -221,6 +222,12 @@ def _clip_to_window(start: np.ndarray, goal: np.ndarray, m: PlanningGrid) -> np.
     return start + max(t_exit, 0.0) * d
 
 
+def _min_clearance_m(samples: np.ndarray, m: PlanningGrid, kind: str) -> float:
+    """Smallest clearance of ``kind`` at the samples of a path (see ``path_clearance_m``)."""
+    values = m.sample(m.clearance_m(kind), samples, outside=np.inf)
+    return float(np.min(values)) if values.size else float("inf")
+
+
 def _blockage(
     blocked: tuple[np.ndarray, float], m: PlanningGrid, radii: tuple[float, float]
 ) -> Blockage:
@@ -259,23 +266,32 @@ def _last_clear(
     """The largest ``k`` whose segment ``origin -> origin + offsets[k]``, sampled at the
     fractions ``t``, avoids ``keep`` (``0`` if none does).
 
-    Targets are tested from the last one backwards in chunks of doubling size, so the search
-    stops at the farthest visible target; within a chunk every ``_COARSE``-th point is tested
-    first, and only segments that pass are tested at every point.
+    Every ``_COARSE``-th point of every segment is tested first (most blocked segments already
+    fail there); the segments that pass are then tested at every point from the last one
+    backwards, in chunks of doubling size, stopping at the farthest clear one.
     """
-    hi, size = len(offsets), _FIRST_CHUNK
+    coarse = origin + t[None, ::_COARSE, None] * offsets[:, None, :]
+    candidates = np.flatnonzero(~_in_mask(keep, m, coarse).any(axis=1))
+    hi, size = len(candidates), _FIRST_CHUNK
     while hi > 0:
         lo = max(hi - size, 0)
-        chunk = offsets[lo:hi]
-        pts = origin + t[None, :: _COARSE, None] * chunk[:, None, :]
-        candidates = np.flatnonzero(~m.sample(keep, pts, outside=False).any(axis=1))
-        if candidates.size:
-            pts = origin + t[None, :, None] * chunk[candidates, None, :]
-            clear = candidates[~m.sample(keep, pts, outside=False).any(axis=1)]
-            if clear.size:
-                return lo + int(clear[-1])
+        chunk = candidates[lo:hi]
+        pts = origin + t[None, :, None] * offsets[chunk, None, :]
+        clear = chunk[~_in_mask(keep, m, pts).any(axis=1)]
+        if clear.size:
+            return int(clear[-1])
         hi, size = lo, 2 * size
     return 0
+
+
+def _in_mask(mask: np.ndarray, m: PlanningGrid, xy: np.ndarray) -> np.ndarray:
+    """``mask`` at world points ``(..., 2)`` (nearest cell; ``False`` outside the window), as
+    ``m.sample(mask, xy, outside=False)`` for a boolean layer, with less overhead."""
+    cells = m.world_to_cell(xy)
+    ny, nx = mask.shape
+    ix, iy = cells[..., 0], cells[..., 1]
+    inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    return mask[np.clip(iy, 0, ny - 1), np.clip(ix, 0, nx - 1)] & inside
 
 
 def _resample(vertices: np.ndarray, spacing_m: float) -> np.ndarray:
