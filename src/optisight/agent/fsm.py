@@ -358,13 +358,16 @@ class OptiSightAgent:
     def _at_decision_point(self, obs: Observation) -> bool:
         """Whether Search should ask the reasoner about the current view.
 
-        Decision points: the first view from a new place (search start, after an exploration
-        leg); the end of every sweep when ``search_ask_every_sweep`` (the paper's schedule); and
-        any view in which the grounder flags a door candidate the reasoner has not judged yet
-        (it then confirms or rejects it: a closet door, a painting, a mirror image).
+        Decision points: the first view of the episode and the first view after Recover gave
+        up the target; the end of every sweep when ``search_ask_every_sweep`` (the paper's
+        schedule); and any view in which the grounder flags a door candidate the reasoner has
+        not judged yet (it then confirms or rejects it: a closet door, a painting, a mirror
+        image). Exploration legs and sweeps in between run without requests.
         """
         b, cfg = self.belief, self.config
-        if self._novel_view(obs, math.inf):
+        if not b.asked_views or (
+            b.notes.pop("ask_on_arrival", False) and self._novel_view(obs, math.inf)
+        ):
             return True
         if b.sweep_turns_left <= 0 and cfg.search_ask_every_sweep and self._novel_view(obs, 40.0):
             return True
@@ -633,6 +636,7 @@ class OptiSightAgent:
             )
         b.door = None
         b.turned_deg = 0.0
+        b.notes["ask_on_arrival"] = True
         return self._goto(State.RECOVER, State.SEARCH, "target lost: search again")
 
 
