@@ -304,12 +304,11 @@ class OptiSightAgent:
         )
 
     def _explore(self, obs: Observation) -> Decision:
-        """After a full turn without the target: head for open, unseen, unvisited space.
+        """After a full turn without the target: head for open, least visited space.
 
-        Each of 12 headings is scored by the free distance along it (depth-built map, capped at
-        3 m), plus the share of never-observed cells in a +-20 deg cone out to 5 m (where an
-        occluded exit can hide), minus a penalty for cells already visited. Bounded by
-        ``max_explore_legs``.
+        Each of 12 headings is scored by the free distance along it on the depth-built map
+        (unknown counts as free, capped at 3 m) minus a penalty for the cells already visited
+        along it. Bounded by ``max_explore_legs``.
         """
         b, cfg = self.belief, self.config
         if b.explore_legs >= cfg.max_explore_legs:
@@ -325,11 +324,9 @@ class OptiSightAgent:
         best, best_score, best_free = obs.pose.yaw_rad, -math.inf, 0.0
         for k in range(12):
             heading = obs.pose.yaw_rad + math.radians(30.0 * k)
-            reach = float(self.map.free_distance_m(obs.pose.xy, heading, max_m=5.0))
-            free = min(reach, 3.0)
+            free = float(self.map.free_distance_m(obs.pose.xy, heading, max_m=3.0))
             probe = obs.pose.xy + min(free, 1.5) * np.array([math.cos(heading), math.sin(heading)])
-            unseen = self._unseen_share(obs.pose.xy, heading, reach)
-            score = free + 0.0 * unseen - 0.5 * b.visits_near(probe)
+            score = free - 0.5 * b.visits_near(probe)
             if score > best_score:
                 best, best_score, best_free = heading, score, free
         turn = math.degrees(wrap_angle(best - obs.pose.yaw_rad))
@@ -343,17 +340,8 @@ class OptiSightAgent:
             State.SEARCH,
             State.SEARCH,
             Action.turn(turn),
-            f"explore toward open, unseen space (score {best_score:.1f})",
+            f"explore toward open, unvisited space (score {best_score:.1f})",
         )
-
-    def _unseen_share(self, xy: np.ndarray, heading: float, reach_m: float) -> float:
-        """Share of never-observed cells along a heading, up to where the robot could drive
-        (so the unknown space behind walls does not count)."""
-        if reach_m <= 0.5:
-            return 0.0
-        radii = np.linspace(0.5, reach_m, 12)
-        pts = xy + radii[:, None] * np.array([math.cos(heading), math.sin(heading)])
-        return float(np.mean(self.map.sample(self.map.unknown, pts, outside=True)))
 
     def _at_decision_point(self, obs: Observation) -> bool:
         """Whether Search should ask the reasoner about the current view.
