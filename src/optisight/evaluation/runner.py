@@ -19,7 +19,7 @@ from typing import Any
 
 from optisight import __version__
 from optisight.agent.base import Decision, Policy
-from optisight.errors import OptiSightError
+from optisight.errors import ConfigError, OptiSightError
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.metrics import MetricsOracle, compute_metrics
 from optisight.evaluation.records import EpisodeRecord, config_hash
@@ -128,7 +128,10 @@ def run_episode(
         )
         policy.reset(obs, scenario.instruction, trace)
         outcome = _loop(sim, policy, obs, scenario, cfg, trace, hooks)
-    except Exception:
+    except ConfigError:
+        trace.close()
+        raise  # bad input (unknown backend, missing extra): say what to change, record nothing
+    except Exception:  # a crashed episode is a record, not a crash of the run
         error = traceback.format_exc()
         outcome = "error"
         log.error("episode %s seed %d crashed:\n%s", scenario.id, seed, error)
