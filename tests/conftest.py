@@ -2,7 +2,7 @@
 
 MuJoCo renders through Mesa's llvmpipe in this process, and triton's native library (pulled in
 by ``torch._dynamo``) embeds a second LLVM that crashes next to it; see
-:func:`optisight.perception.grounded_sam.keep_triton_out`.
+:func:`optisight.server.grounded_sam.keep_triton_out`.
 """
 
 from __future__ import annotations
@@ -17,6 +17,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 
-from optisight.perception.grounded_sam import keep_triton_out
+from optisight.server.grounded_sam import keep_triton_out
 
 keep_triton_out()

@@ -42,35 +42,14 @@ def _version(module: str) -> str | None:
 
 
 def renderer_status() -> dict[str, Any]:
-    """Try to create a tiny MuJoCo renderer and render one frame.
+    """Whether MuJoCo renders here: ``{"ok": bool, "error": str | None}``."""
+    from optisight.sim.mujoco.probe import renderer_status as probe
 
-    Returns:
-        ``{"ok": bool, "error": str | None}``.
-    """
-    try:
-        import mujoco
-
-        model = mujoco.MjModel.from_xml_string(
-            "<mujoco><worldbody><geom type='sphere' size='0.1'/></worldbody></mujoco>"
-        )
-        data = mujoco.MjData(model)
-        renderer = mujoco.Renderer(model, 16, 16)
-        try:
-            mujoco.mj_forward(model, data)
-            renderer.update_scene(data)
-            renderer.render()
-        finally:
-            renderer.close()
-        return {"ok": True, "error": None}
-    except Exception as exc:
-        return {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
+    return probe()
 
 
 def collect_info(render_check: bool = True) -> dict[str, Any]:
     """Everything ``optisight info`` reports, JSON-ready."""
-    import mujoco
-    import numpy
-
     modules = {
         m: {"installed": importlib.util.find_spec(m) is not None, "version": None}
         for mods in EXTRAS.values()
@@ -83,8 +62,8 @@ def collect_info(render_check: bool = True) -> dict[str, Any]:
     info: dict[str, Any] = {
         "optisight": __version__,
         "python": platform.python_version(),
-        "numpy": numpy.__version__,
-        "mujoco": mujoco.__version__,
+        "numpy": _version("numpy"),
+        "mujoco": _version("mujoco"),
         "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
         "renderer": renderer_status() if render_check else {"ok": None, "error": "not checked"},
         "modules": modules,

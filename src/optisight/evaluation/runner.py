@@ -70,14 +70,13 @@ def make_oracle(scenario: Scenario, seed: int, sim: Simulator) -> MetricsOracle:
 
 def versions() -> dict[str, str]:
     """Versions that matter for reproducing a run."""
-    import mujoco
-    import numpy
+    from importlib.metadata import version
 
     return {
         "optisight": __version__,
         "python": platform.python_version(),
-        "numpy": numpy.__version__,
-        "mujoco": mujoco.__version__,
+        "numpy": version("numpy"),
+        "mujoco": version("mujoco"),
     }
 
 

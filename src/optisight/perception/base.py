@@ -52,7 +52,7 @@ class Grounder(Protocol):
 GROUNDERS: dict[str, str] = {
     "sim-semantic": "optisight.perception.sim_semantic:SimSemanticGrounder",
     "depth-geometry": "optisight.perception.depth_geometry:DepthGeometryGrounder",
-    "grounded-sam": "optisight.perception.grounded_sam:GroundedSamGrounder",
+    "grounded-sam": "optisight.server.grounded_sam:GroundedSamGrounder",
     "remote": "optisight.perception.http_client:HttpGrounder",
 }
 """Registry: name -> ``module:Class``; each class takes ``(config=None, **kwargs)``."""

@@ -1,8 +1,11 @@
 """``GroundedSamGrounder``: Grounding DINO + SAM / SAM 2 (or SAM 3) in this process.
 
-The ``grounded-sam`` grounder backend. The transformers model code lives in the server package
-(:mod:`optisight.server.models.grounding`) and is imported lazily on construction, so importing
-this module costs nothing and needs no torch. Use it when the navigation loop may hold the
+The ``grounded-sam`` grounder backend: the in-process twin of the perception server's
+``/v1/ground``. It lives in the server package, the only place torch may appear, and the
+navigation side reaches it only through the grounder registry
+(:data:`optisight.perception.base.GROUNDERS`, a ``module:Class`` string), never by an import.
+The transformers model code (:mod:`optisight.server.models.grounding`) is imported lazily on
+construction, so importing this module costs nothing and needs no torch. Use it when the navigation loop may hold the
 models itself; use the ``remote`` grounder (a perception server) to keep them out of process.
 Load one or the other, not both, or the weights are held twice.
 """
