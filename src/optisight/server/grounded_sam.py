@@ -5,9 +5,9 @@ The ``grounded-sam`` grounder backend: the in-process twin of the perception ser
 navigation side reaches it only through the grounder registry
 (:data:`optisight.perception.base.GROUNDERS`, a ``module:Class`` string), never by an import.
 The transformers model code (:mod:`optisight.server.models.grounding`) is imported lazily on
-construction, so importing this module costs nothing and needs no torch. Use it when the navigation loop may hold the
-models itself; use the ``remote`` grounder (a perception server) to keep them out of process.
-Load one or the other, not both, or the weights are held twice.
+construction, so importing this module costs nothing and needs no torch. Use it when the
+navigation loop may hold the models itself; use the ``remote`` grounder (a perception server)
+to keep them out of process. Load one or the other, not both, or the weights are held twice.
 """
 
 from __future__ import annotations
