@@ -36,7 +36,7 @@ $(VENV)/.core: pyproject.toml | $(BIN)/python
 
 $(VENV)/.test: pyproject.toml | $(BIN)/python
 	$(PIP) install -q $(TORCH_PINS)
-	$(PIP) install -q -e '.[dev,server,ray,habitat]'
+	$(PIP) install -q -e '.[dev,server,ray,habitat,video]'
 	@touch $@ $(VENV)/.core
 
 demo: sysdeps $(VENV)/.core

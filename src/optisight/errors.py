@@ -45,10 +45,21 @@ class MissingExtraError(ConfigError, ImportError):
 
     def __init__(self, extra: str, feature: str) -> None:
         self.extra = extra
+        install = f"pip install 'optisight[{extra}]'"
+        if extra in TORCH_EXTRAS:
+            install = f"{TORCH_INSTALL} && {install}"
         super().__init__(
             f"{feature} needs the optional dependencies of the '{extra}' extra; "
-            f"install them with: pip install 'optisight[{extra}]'"
+            f"install them with: {install}"
         )
+
+
+TORCH_INSTALL = "pip install torch==2.14.1 torchvision==0.29.1"
+"""torch and torchvision pinned together (the Makefile's ``TORCH_PINS``): installed first, so
+an extra that needs torch does not pull another multi-GB build."""
+
+TORCH_EXTRAS = frozenset({"server"})
+"""Extras whose packages need torch."""
 
 
 class SimulatorError(OptiSightError, RuntimeError):

@@ -6,6 +6,7 @@ when the episode ends.
 
 from __future__ import annotations
 
+import importlib.util
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from optisight.agent.base import Decision
+from optisight.errors import MissingExtraError
 from optisight.geometry.camera import world_to_pixel
 from optisight.types import Observation, StepResult
 
@@ -82,9 +84,14 @@ class VideoRecorder:
 
     Args:
         fps: Frames per second of the video (one frame per executed action).
+
+    Raises:
+        MissingExtraError: The ``video`` extra (``imageio-ffmpeg``) is not installed; raised on
+            construction, before the episode runs, so nothing computed is lost.
     """
 
     def __init__(self, fps: float = 5.0) -> None:
+        require_video()
         self.fps = fps
         self.frames: list[np.ndarray] = []
 
@@ -108,3 +115,10 @@ class VideoRecorder:
             for f in self.frames:
                 writer.append_data(np.pad(f, ((0, pad_h), (0, pad_w), (0, 0))))  # type: ignore[attr-defined]
         return path
+
+
+def require_video() -> None:
+    """Raise :class:`MissingExtraError` unless the MP4 writer (``imageio-ffmpeg``) is installed."""
+    for module in ("imageio", "imageio_ffmpeg"):
+        if importlib.util.find_spec(module) is None:
+            raise MissingExtraError("video", f"writing episode.mp4 ({module!r} is missing)")
