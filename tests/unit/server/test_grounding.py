@@ -135,3 +135,20 @@ def test_bad_checkpoints_give_config_errors(tiny_models, tmp_path) -> None:
         GroundingBackend(GroundingModelsConfig(detector=gd, segmenter=gd))
     with pytest.raises(ConfigError, match="either sam3"):
         GroundingBackend(GroundingModelsConfig(detector=gd, segmenter=None, sam3=gd))
+
+
+def test_nms_is_per_label_and_keeps_the_best_first() -> None:
+    pytest.importorskip("torchvision")
+    from optisight.server.models.grounding import RawDetection, nms_top
+
+    dets = [
+        RawDetection("door", 0.8, (1.0, 1.0, 10.0, 10.0)),
+        RawDetection("door", 0.9, (0.0, 0.0, 10.0, 10.0)),  # IoU 0.81 with the first
+        RawDetection("chair", 0.7, (0.0, 0.0, 10.0, 10.0)),  # same box, other label: kept
+        RawDetection("door", 0.6, (20.0, 20.0, 30.0, 30.0)),
+    ]
+    kept = nms_top(dets, ["door", "chair"], k=10, iou_threshold=0.5)
+    assert [(d.label, d.score) for d in kept] == [("door", 0.9), ("chair", 0.7), ("door", 0.6)]
+    assert nms_top(dets, ["door", "chair"], k=2, iou_threshold=0.5) == kept[:2]
+    loose = nms_top(dets, ["door", "chair"], k=10, iou_threshold=0.9)
+    assert len(loose) == 4

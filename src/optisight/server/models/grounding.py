@@ -27,9 +27,10 @@ from typing import Any
 
 import numpy as np
 import torch
+from torchvision.ops import batched_nms
 
 from optisight.errors import ConfigError, PerceptionError
-from optisight.server.models.prompts import clean_prompts, nms_per_label, prompt_spans
+from optisight.server.models.prompts import clean_prompts, prompt_spans
 from optisight.server.runtime import (
     check_model_path,
     load_error,
@@ -248,13 +249,7 @@ class GroundingBackend:
         return out
 
     def _nms_top(self, dets: list[RawDetection], labels: list[str], k: int) -> list[RawDetection]:
-        if not dets:
-            return dets
-        boxes = np.array([d.box_xyxy for d in dets], dtype=float)
-        scores = np.array([d.score for d in dets], dtype=float)
-        ids = np.array([labels.index(d.label) for d in dets])
-        keep = nms_per_label(boxes, scores, ids, self.config.nms_iou)
-        return [dets[i] for i in keep[:k]]
+        return nms_top(dets, labels, k, self.config.nms_iou)
 
     def _dino_detect(
         self,
@@ -359,3 +354,20 @@ class GroundingBackend:
                 results.append(RawDetection(label, score, box, mask))
         timings["sam3"] = (time.perf_counter() - t0) * 1000.0
         return results
+
+
+def nms_top(
+    dets: list[RawDetection], labels: list[str], k: int, iou_threshold: float
+) -> list[RawDetection]:
+    """The ``k`` best detections left by per-label non-maximum suppression, best first.
+
+    A detection is dropped when it overlaps a better one of the same label by IoU above
+    ``iou_threshold`` (``torchvision.ops.batched_nms``).
+    """
+    if not dets:
+        return dets
+    boxes = torch.tensor([d.box_xyxy for d in dets], dtype=torch.float64)
+    scores = torch.tensor([d.score for d in dets], dtype=torch.float64)
+    ids = torch.tensor([labels.index(d.label) for d in dets])
+    keep = batched_nms(boxes, scores, ids, iou_threshold)
+    return [dets[i] for i in keep[:k].tolist()]

@@ -1,11 +1,9 @@
-"""Prompt handling and box post-processing for the grounding backends (numpy only)."""
+"""Prompt handling for the grounding backends (no torch)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from typing import Any
-
-import numpy as np
 
 
 def clean_prompts(prompts: Sequence[str]) -> list[str]:
@@ -20,35 +18,6 @@ def clean_prompts(prompts: Sequence[str]) -> list[str]:
         if c and c not in out:
             out.append(c)
     return out
-
-
-def nms_per_label(
-    boxes: np.ndarray, scores: np.ndarray, labels: np.ndarray, iou_threshold: float
-) -> np.ndarray:
-    """Indices kept by greedy per-label non-maximum suppression, best score first.
-
-    >>> b = np.array([[0, 0, 10, 10], [1, 1, 10, 10], [20, 20, 30, 30]], float)
-    >>> nms_per_label(b, np.array([0.9, 0.8, 0.7]), np.array([0, 0, 0]), 0.5).tolist()
-    [0, 2]
-    """
-    order = np.argsort(-scores, kind="stable")
-    keep: list[int] = []
-    area = np.clip(boxes[:, 2] - boxes[:, 0], 0, None) * np.clip(boxes[:, 3] - boxes[:, 1], 0, None)
-    for i in order:
-        ok = True
-        for j in keep:
-            if labels[j] != labels[i]:
-                continue
-            ix = max(0.0, min(boxes[i, 2], boxes[j, 2]) - max(boxes[i, 0], boxes[j, 0]))
-            iy = max(0.0, min(boxes[i, 3], boxes[j, 3]) - max(boxes[i, 1], boxes[j, 1]))
-            inter = ix * iy
-            union = area[i] + area[j] - inter
-            if union > 0 and inter / union > iou_threshold:
-                ok = False
-                break
-        if ok:
-            keep.append(int(i))
-    return np.asarray(keep, dtype=np.int64)
 
 
 def prompt_spans(input_ids: list[int], tokenizer: Any, n_prompts: int) -> list[list[int]]:
