@@ -35,6 +35,7 @@ def _demo(args: argparse.Namespace) -> int:
     from optisight.evaluation.config import RunConfig
     from optisight.evaluation.suite_runner import run_suite
     from optisight.reports.episode import episode_artefacts
+    from optisight.reports.provenance import provenance
     from optisight.reports.report import write_report
 
     records = run_suite(
@@ -63,10 +64,7 @@ def _demo(args: argparse.Namespace) -> int:
         )
     o = summary.overall
     wins = sum(1 for r in records if r.metrics is not None and r.metrics.success)
-    print(
-        f"\nsuccess {wins}/{o.n_runs} episodes; grounder depth-geometry (weight-free), "
-        "reasoner heuristic (no VLM used)"
-    )
+    print(f"\nsuccess {wins}/{o.n_runs} episodes; {provenance(records).line()}")
     print(
         f"outputs: {args.out}/  (report.md, results.jsonl, episodes/<id>/seed-00/"
         "{trace.jsonl,metrics.json,trajectory.png}, figures/)"

@@ -51,6 +51,7 @@ def register(subparsers: Any) -> None:
 def _eval(args: argparse.Namespace) -> int:
     from optisight.evaluation.aggregate import summarize
     from optisight.evaluation.suite_runner import RESULTS_FILE, run_suite
+    from optisight.reports.provenance import provenance
     from optisight.scenarios.suites import get_scenario, get_suite
 
     cfg = run_config_from_args(args)
@@ -85,6 +86,8 @@ def _eval(args: argparse.Namespace) -> int:
         f"(95 % CI), Mission Success {o.mission_successes}/{o.n_scenarios}, "
         f"SPL {o.metrics['spl'].mean or 0.0:.2f}, {o.n_errors} crashed"
     )
+    if records:
+        print(f"  {provenance(records).line()}")
     for name, g in s.categories.items():
         print(f"  {name:<26} {g.success_rate_pct.mean or 0.0:5.1f}%  "
               f"mission {g.mission_successes}/{g.n_scenarios}")

@@ -18,6 +18,12 @@ from optisight.errors import ConfigError, EvaluationError
 from optisight.evaluation.aggregate import EvaluationSummary, summarize
 from optisight.evaluation.records import EpisodeRecord
 from optisight.evaluation.suite_runner import RESULTS_FILE, load_records, read_run_info
+from optisight.reports.provenance import (
+    PAPER_CONFIGURATION,
+    SUCCESS_DEFINITION,
+    RunProvenance,
+    provenance,
+)
 from optisight.reports.tables import category_table, scenario_table, to_csv, to_latex, to_markdown
 
 log = logging.getLogger(__name__)
@@ -32,18 +38,24 @@ def _fmt_ci(mean: float | None, half: float | None, unit: str = "") -> str:
     return f"{mean:.1f}{unit}" + (f" ± {half:.1f}{unit}" if half is not None else "")
 
 
-def _header(info: dict[str, Any] | None, records: list[EpisodeRecord], s: EvaluationSummary) -> str:
-    cfg = (info or {}).get("config") or records[0].config
+def _header(
+    info: dict[str, Any] | None,
+    records: list[EpisodeRecord],
+    s: EvaluationSummary,
+    prov: RunProvenance,
+) -> str:
     o = s.overall
     lines = [
         "# OptiSight evaluation report",
         "",
+        f"**What ran**: {prov.line()}.",
+        "",
         f"- suite: `{(info or {}).get('suite') or 'custom'}`; config hash "
         f"`{(info or {}).get('config_hash', records[0].config_hash)}`",
-        f"- agent `{cfg.get('agent')}`, grounder `{cfg.get('grounder')}`"
-        + (" (ORACLE: reads ground truth)" if cfg.get("grounder") == "sim-semantic" else "")
-        + f", reasoner `{cfg.get('reasoner')}`, simulator `{cfg.get('sim')}`",
+        f"- agent `{'/'.join(prov.agents)}`, grounder `{'/'.join(prov.grounders)}`, "
+        f"reasoner `{'/'.join(prov.reasoners)}`, simulator `{'/'.join(prov.simulator)}`",
         f"- {o.n_scenarios} scenarios, {o.n_runs} episodes, {o.n_errors} crashed",
+        f"- {SUCCESS_DEFINITION}",
         "",
         f"**Overall**: Mission Success {o.mission_successes}/{o.n_scenarios} scenarios; success "
         f"rate {_fmt_ci(o.success_rate_pct.mean, o.success_rate_pct.half_width, '%')} "
@@ -99,18 +111,20 @@ def write_report(
         )
     info = read_run_info(out)
     summary = summarize(records)
+    prov = provenance(records)
     scen, cats = scenario_table(summary), category_table(summary)
     written: dict[str, Path] = {}
 
-    md = [_header(info, records, summary), "## By category and overall", "", cats.caption, "",
+    md = [_header(info, records, summary, prov), "## By category and overall", "", cats.caption, "",
           to_markdown(cats), "## By scenario", "", scen.caption, "", to_markdown(scen)]
     comp = None
     if compare_paper:
         from optisight.reports.paper import compare_table
 
         comp = compare_table(summary)
-        md += ["## Compared with the paper (by category and overall only)", "", comp.caption,
-               "", _PAPER_NOTE, "", to_markdown(comp)]
+        md += ["## Compared with the paper (by category and overall only)", "",
+               f"Configurations compared: {prov.line()}; paper: {PAPER_CONFIGURATION}.", "",
+               comp.caption, "", _PAPER_NOTE, "", to_markdown(comp)]
     if figures:
         from optisight.reports.figures import write_figures
 
@@ -119,8 +133,9 @@ def write_report(
         md += ["## Figures", ""] + [f"![{k}](figures/{v.name})" for k, v in figs.items()] + [""]
 
     written["report.md"] = _write(out / "report.md", "\n".join(md))
+    summary_json = {**summary.to_dict(), "provenance": prov.to_dict()}
     written["summary.json"] = _write(
-        out / "summary.json", json.dumps(summary.to_dict(), indent=2, sort_keys=True) + "\n"
+        out / "summary.json", json.dumps(summary_json, indent=2, sort_keys=True) + "\n"
     )
     if "latex" in fs:
         parts = [to_latex(cats, label="tab:categories"),

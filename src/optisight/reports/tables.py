@@ -96,6 +96,7 @@ PAPER_ROWS: tuple[RowSpec, ...] = (
 """The paper's rows, in its order."""
 
 EXTRA_ROWS: tuple[RowSpec, ...] = (
+    RowSpec("Reasoner Requests", "count", "reasoner_requests"),
     RowSpec("SPL", "ratio", "spl"),
     RowSpec("Soft SPL", "ratio", "soft_spl"),
     RowSpec("Parse Failures", "count", "parse_failures"),
