@@ -17,7 +17,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from optisight.cli.options import add_agent_options, run_config_from_args
+from optisight.cli.conventions import (
+    EXIT_FAILED,
+    add_progress_option,
+    add_strict_option,
+    strict_code,
+)
+from optisight.cli.options import add_agent_options, print_config_if_asked, run_config_from_args
+from optisight.errors import ConfigError
 
 
 def register(subparsers: Any) -> None:
@@ -30,7 +37,7 @@ def register(subparsers: Any) -> None:
                    help="run only this scenario id (repeatable; ids need not be in --suite)")
     p.add_argument("--runs", type=int, default=10,
                    help="runs per scenario: its first N seeds (default 10)")
-    p.add_argument("--out", type=Path, required=True, help="evaluation folder")
+    p.add_argument("--out", type=Path, default=None, help="evaluation folder (required to run)")
     p.add_argument("--workers", type=int, default=None,
                    help="parallel episodes (default: the number of CPU cores)")
     p.add_argument("--executor", choices=("local", "ray"), default="local",
@@ -41,7 +48,8 @@ def register(subparsers: Any) -> None:
                    help="run again the episodes that crashed in an earlier attempt")
     p.add_argument("--force-new", action="store_true",
                    help="move a previous evaluation in --out aside and start over")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_option(p, "no progress bar")
+    add_strict_option(p, "exit with 3 when any episode is not a success")
     p.add_argument("--no-artefacts", action="store_true",
                    help="skip the per-episode trajectory.png (faster)")
     add_agent_options(p)
@@ -54,6 +62,10 @@ def _eval(args: argparse.Namespace) -> int:
     from optisight.scenarios.suites import get_scenario, get_suite
 
     cfg = run_config_from_args(args)
+    if print_config_if_asked(args, cfg):
+        return 0
+    if args.out is None:
+        raise ConfigError("eval needs --out DIR")
     scenarios = [get_scenario(s) for s in args.scenario] if args.scenario else get_suite(args.suite)
     hook = None
     if not args.no_artefacts:
@@ -94,4 +106,6 @@ def _eval(args: argparse.Namespace) -> int:
     if o.n_errors:
         print(f"{o.n_errors} episodes crashed; their tracebacks are in the records "
               "(re-run with --retry-errors)", file=sys.stderr)
-    return 0
+        return EXIT_FAILED
+    return strict_code(args, unsuccessful=any(
+        r.metrics is None or not r.metrics.success for r in records))

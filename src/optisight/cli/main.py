@@ -1,7 +1,8 @@
 """The ``optisight`` command: a thin dispatcher over one module per subcommand.
 
 Each module in :data:`COMMANDS` defines ``register(subparsers)``, which adds its parser and
-sets ``func(args) -> int``. Exit codes: 0 success, 1 a run failed, 2 bad usage or config.
+sets ``func(args) -> int``. Exit codes (:mod:`optisight.cli.conventions`): 0 ran, 1 the
+program failed, 2 usage or configuration error, 3 an unsuccessful episode under ``--strict``.
 """
 
 from __future__ import annotations
@@ -14,6 +15,12 @@ import sys
 from collections.abc import Sequence
 
 from optisight import __version__
+from optisight.cli.conventions import (
+    EXIT_CODES_EPILOG,
+    EXIT_FAILED,
+    EXIT_INTERRUPTED,
+    EXIT_USAGE,
+)
 from optisight.errors import ConfigError, OptiSightError
 
 COMMANDS: tuple[str, ...] = (
@@ -35,6 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="optisight",
         description="VLM-guided embodied navigation: run, inspect and evaluate episodes.",
+        epilog=EXIT_CODES_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"optisight {__version__}")
     parser.add_argument(
@@ -58,13 +67,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except ConfigError as exc:
         print(f"optisight: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except OptiSightError as exc:
         print(f"optisight: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("optisight: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

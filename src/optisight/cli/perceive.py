@@ -21,16 +21,29 @@ import argparse
 import dataclasses
 import json
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from optisight.cli.choices import grounder_names
+from optisight.cli.config_layers import SECRET_KEYS
+from optisight.cli.options import (
+    add_config_options,
+    add_token_option,
+    print_config_if_asked,
+    resolve_config,
+)
 from optisight.errors import ConfigError, PlanningError
+from optisight.evaluation.config import RunConfig
+from optisight.sim.base import SimConfig
 
 log = logging.getLogger(__name__)
 
 SCAN_TILT_DEG = -40.0
+PERCEIVE_CONFIG = RunConfig(sim_config=SimConfig(width=640, height=480))
+"""perceive's defaults: the run defaults, at 640x480 (a closer look than an episode's 320x240)."""
 _PALETTE = [
     (255, 64, 200),
     (0, 220, 255),
@@ -50,24 +63,42 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument(
         "--grounder",
-        default="depth-geometry",
-        help="grounder backend: depth-geometry (default), sim-semantic (oracle), ...",
+        default=None,
+        choices=grounder_names(),
+        help="grounder backend (default depth-geometry; sim-semantic is the ORACLE)",
     )
+    p.add_argument("--grounder-url", default=None,
+                   help="perception server URL (implies --grounder remote)")
     p.add_argument(
         "--tilt-deg",
         type=float,
         default=0.0,
         help="camera tilt of the door view in degrees (negative looks down)",
     )
-    p.add_argument("--width", type=int, default=640, help="image width in pixels")
-    p.add_argument("--height", type=int, default=480, help="image height in pixels")
-    p.add_argument("--out", required=True, type=Path, help="output folder")
+    p.add_argument("--width", type=int, default=None, help="image width in pixels (default 640)")
+    p.add_argument("--height", type=int, default=None,
+                   help="image height in pixels (default 480)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (required to run)")
+    add_config_options(p)
+    add_token_option(p)
     p.set_defaults(func=_perceive)
 
 
 def _perceive(args: argparse.Namespace) -> int:
+    cfg = resolve_config(args, base=PERCEIVE_CONFIG).config
+    if print_config_if_asked(args, cfg):
+        return 0
+    if args.out is None:
+        raise ConfigError("perceive needs --out DIR")
     result = perceive(
-        args.scenario, args.seed, args.grounder, args.tilt_deg, args.out, args.width, args.height
+        args.scenario,
+        args.seed,
+        cfg.grounder,
+        args.tilt_deg,
+        args.out,
+        cfg.sim_config.width,
+        cfg.sim_config.height,
+        run_config=cfg,
     )
     chosen = result["target"]
     where = "none" if chosen is None else f"centre {np.round(chosen['center_xy'], 3).tolist()}"
@@ -83,8 +114,13 @@ def perceive(
     out_dir: Path,
     width: int = 640,
     height: int = 480,
+    *,
+    run_config: RunConfig | None = None,
 ) -> dict[str, Any]:
     """Run the perception pipeline once and write the outputs (see the module docstring).
+
+    ``run_config`` (when given) supplies the grounder options, the simulator and all its
+    settings; ``grounder_name``, ``width`` and ``height`` then must match it.
 
     Returns:
         The content of ``detections.json``.
@@ -94,16 +130,19 @@ def perceive(
     from optisight.perception.localization import localize_door
     from optisight.planning import WaypointPlanner
     from optisight.scenarios.suites import get_scenario
-    from optisight.sim.base import SimConfig
     from optisight.sim.registry import make_simulator
     from optisight.types import Action
 
     if width < 16 or height < 16:
         raise ConfigError(f"--width/--height must be at least 16, got {width}x{height}")
     scenario = get_scenario(scenario_id)
-    grounder = make_grounder(grounder_name)
-    sim_config = SimConfig(width=width, height=height)
-    sim = make_simulator("mujoco", scenario, sim_config)
+    if run_config is None:
+        run_config = replace(PERCEIVE_CONFIG, grounder=grounder_name,
+                             sim_config=SimConfig(width=width, height=height))
+    run_config = run_config.resolved()
+    grounder = make_grounder(run_config.grounder, **run_config.grounder_options)
+    sim_config = run_config.sim_config
+    sim = make_simulator(run_config.sim, scenario, sim_config)
     try:
         sim.reset(seed=seed)
         door_view = sim.step(Action.tilt(tilt_deg)).observation
@@ -151,6 +190,7 @@ def perceive(
             "grounder": _config_dict(grounder),
             "door_view_tilt_deg": tilt_deg,
             "scan_tilt_deg": SCAN_TILT_DEG,
+            "run_config": run_config.to_dict(),
         },
         "pose": door_view.pose.to_dict(),
         "detections": [_detection_dict(d, "door") for d in doors]
@@ -173,7 +213,7 @@ def perceive(
 def _config_dict(grounder: Any) -> dict[str, Any]:
     cfg = getattr(grounder, "config", None)
     if cfg is not None and dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
-        return dataclasses.asdict(cfg)
+        return {k: v for k, v in dataclasses.asdict(cfg).items() if k not in SECRET_KEYS}
     return {}
 
 

@@ -17,17 +17,28 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from optisight.cli.options import add_agent_options, run_config_from_args
+from optisight.cli.conventions import (
+    EXIT_FAILED,
+    add_progress_option,
+    add_strict_option,
+    strict_code,
+)
+from optisight.cli.options import add_agent_options, print_config_if_asked, resolve_config
+from optisight.errors import ConfigError
 
 
 def register(subparsers: Any) -> None:
     """Add the ``run`` command."""
     p = subparsers.add_parser("run", help="run one episode and record trace, metrics and plots")
-    p.add_argument("--scenario", required=True, help="scenario id (or a scenario file path)")
-    p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--scenario", default=None,
+                   help="scenario id (or a scenario file path); with --config DIR/metrics.json "
+                        "the recorded one")
+    p.add_argument("--seed", type=int, default=None,
+                   help="run seed (default 0; with --config DIR/metrics.json the recorded one)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (required to run)")
     p.add_argument("--video", action="store_true", help="also write episode.mp4")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
+    add_progress_option(p, "no progress line on stderr")
+    add_strict_option(p, "exit with 3 when the episode is not a success")
     s = p.add_argument_group("local perception server (--serve)")
     s.add_argument(
         "--serve",
@@ -67,10 +78,17 @@ def _run(args: argparse.Namespace) -> int:
     from optisight.reports.episode import episode_artefacts
     from optisight.reports.video import VideoRecorder
 
-    scenario = load_scenario(args.scenario)
-    cfg = run_config_from_args(args)
+    resolved = resolve_config(args)
+    cfg = resolved.config
+    if print_config_if_asked(args, cfg):
+        return 0
+    scenario_ref = args.scenario or resolved.recorded.get("scenario_id")
+    seed = args.seed if args.seed is not None else int(resolved.recorded.get("seed", 0))
+    if scenario_ref is None or args.out is None:
+        raise ConfigError("run needs --scenario ID (or --config DIR/metrics.json) and --out DIR")
+    scenario = load_scenario(scenario_ref)
     video = VideoRecorder() if args.video else None
-    progress = None if args.quiet else _Progress()
+    progress = None if args.no_progress else _Progress()
 
     def on_step(obs: Any, decision: Any, result: Any, overlay: dict[str, Any]) -> None:
         if progress is not None:
@@ -88,7 +106,7 @@ def _run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         if args.serve:
             cfg = _with_local_server(args, cfg, stack)
-        record = run_episode(scenario, args.seed, cfg, args.out, EpisodeHooks(on_step, on_end))
+        record = run_episode(scenario, seed, cfg, args.out, EpisodeHooks(on_step, on_end))
     if progress is not None:
         progress.end()
     m = record.metrics
@@ -96,9 +114,9 @@ def _run(args: argparse.Namespace) -> int:
         print(record.error, file=sys.stderr)
     if m is None:
         print(f"episode failed before any metric could be computed; see {args.out}/trace.jsonl")
-        return 1
+        return EXIT_FAILED
     print(
-        f"{scenario.id} seed {args.seed}: {m.outcome}  steps {m.total_steps}  "
+        f"{scenario.id} seed {seed}: {m.outcome}  steps {m.total_steps}  "
         f"distance {m.total_distance_m:.2f} m  collisions {m.collisions}  "
         f"reasoner requests {m.reasoner_requests} (VLM {m.vlm_requests})  SPL {m.spl:.2f}"
     )
@@ -107,7 +125,9 @@ def _run(args: argparse.Namespace) -> int:
     if record.grounder_is_oracle:
         print("note: the grounder is the sim-semantic ORACLE (ground-truth masks)")
     print(f"outputs: {args.out}")
-    return 0 if m.success else 1
+    if record.error:
+        return EXIT_FAILED  # the episode crashed: its record says where
+    return strict_code(args, unsuccessful=not m.success)
 
 
 def _with_local_server(args: argparse.Namespace, cfg: Any, stack: contextlib.ExitStack) -> Any:

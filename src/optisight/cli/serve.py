@@ -71,6 +71,7 @@ def register(subparsers: Any) -> None:
         default=None,
         help="require 'Authorization: Bearer TOKEN' on every endpoint but /health",
     )
+    p.add_argument("--api-key", dest="token", help=argparse.SUPPRESS)  # deprecated alias
     p.add_argument("--max-request-mb", type=float, default=16.0)
     p.add_argument("--request-timeout-s", type=float, default=120.0)
     p.add_argument(

@@ -9,10 +9,33 @@ from __future__ import annotations
 
 import hashlib
 import json
+import platform
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
+from importlib import metadata
 from typing import Any
 
+from optisight import __version__
+
 RECORD_VERSION = 1
+
+CORE_DISTRIBUTIONS: tuple[str, ...] = (
+    "numpy",
+    "mujoco",
+    "scipy",
+    "scikit-image",
+    "pillow",
+)
+"""Distributions every episode's result depends on (rendering, mapping, image handling)."""
+
+BACKEND_DISTRIBUTIONS: dict[tuple[str, str], tuple[str, ...]] = {
+    ("grounder", "grounded-sam"): ("torch", "torchvision", "transformers"),
+    ("fallback_grounder", "grounded-sam"): ("torch", "torchvision", "transformers"),
+    ("sim", "habitat"): ("habitat-sim", "trimesh"),
+    ("grounder", "remote"): ("httpx",),
+    ("reasoner", "openai"): ("httpx",),
+}
+"""(config field, backend) -> the extra distributions that backend's results depend on."""
 
 
 @dataclass(frozen=True)
@@ -135,6 +158,32 @@ class EpisodeRecord:
         m = d.get("metrics")
         d["metrics"] = EpisodeMetrics(**m) if m is not None else None
         return cls(**d)
+
+
+def package_versions(config: Mapping[str, Any] | None = None) -> dict[str, str]:
+    """Versions of everything that can change a result of a run with ``config``.
+
+    Read with :mod:`importlib.metadata`, so nothing is imported (torch stays out of a process
+    that does not use it). Distributions that are not installed are left out.
+
+    Args:
+        config: A run config dict (:meth:`RunConfig.to_dict`); its backends add their
+            distributions (torch/transformers for ``grounded-sam``, habitat-sim for ``habitat``).
+
+    Returns:
+        Distribution name -> version, plus ``python``.
+    """
+    names = list(CORE_DISTRIBUTIONS)
+    for (key, backend), extra in BACKEND_DISTRIBUTIONS.items():
+        if config is not None and config.get(key) == backend:
+            names.extend(n for n in extra if n not in names)
+    out = {"optisight": __version__, "python": platform.python_version()}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            continue
+    return out
 
 
 def config_hash(config: dict[str, Any]) -> str:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import logging
-import platform
 import time
 import traceback
 from collections.abc import Callable
@@ -17,12 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from optisight import __version__
 from optisight.agent.base import Decision, Policy
 from optisight.errors import ConfigError, OptiSightError
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.metrics import MetricsOracle, compute_metrics
-from optisight.evaluation.records import EpisodeRecord, config_hash
+from optisight.evaluation.records import EpisodeRecord, config_hash, package_versions
 from optisight.evaluation.trace import TraceWriter
 from optisight.scenarios.scenario import Scenario
 from optisight.sim.base import Simulator
@@ -68,17 +66,9 @@ def make_oracle(scenario: Scenario, seed: int, sim: Simulator) -> MetricsOracle:
     )
 
 
-def versions() -> dict[str, str]:
-    """Versions that matter for reproducing a run."""
-    import mujoco
-    import numpy
-
-    return {
-        "optisight": __version__,
-        "python": platform.python_version(),
-        "numpy": numpy.__version__,
-        "mujoco": mujoco.__version__,
-    }
+def versions(config: dict[str, Any] | None = None) -> dict[str, str]:
+    """Versions that matter for reproducing a run (see :func:`records.package_versions`)."""
+    return package_versions(config)
 
 
 def run_episode(
@@ -170,7 +160,7 @@ def run_episode(
             if e["type"] in ("episode_start", "step")
         ],
         error=error,
-        versions=versions(),
+        versions=versions(identity),
     )
     if out_dir is not None:
         artefacts = {"trace": "trace.jsonl", "metrics": "metrics.json"}

@@ -328,7 +328,7 @@ def _write_run_info(
             "seeds": seeds,
             "executor": executor,
             "workers": workers or os.cpu_count() or 1,
-            "versions": versions(),
+            "versions": versions(identity),
         }
     )
     _write_json(out / RUN_FILE, info)
