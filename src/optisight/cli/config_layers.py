@@ -131,7 +131,8 @@ def field_type(keys: list[str], option: str = "config") -> Any:
         if key not in hints or key not in {f.name for f in dataclasses.fields(cls)}:
             where = ".".join(keys[:depth]) or "the run config"
             valid = ", ".join(f.name for f in dataclasses.fields(cls))
-            raise ConfigError(f"{option}: unknown key {'.'.join(keys)!r}; {where} has: {valid}")
+            path = ".".join(keys[: depth + 1])
+            raise ConfigError(f"{option}: unknown key {path!r}; {where} has: {valid}")
         cls = hints[key]
     return cls
 
