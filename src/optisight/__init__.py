@@ -1,10 +1,69 @@
 """OptiSight: VLM-guided embodied navigation with a state-driven Chain-of-Thought.
 
-``import optisight`` loads only the core dependencies and has no side effects.
+``import optisight`` loads only the exception classes and has no side effects; every other
+public name is imported on first access (PEP 562)::
+
+    import optisight
+    record = optisight.run_episode(optisight.get_scenario("smoke-turn-around-v1"), seed=0)
 """
 
 from __future__ import annotations
 
+from typing import Any
+
+from optisight._lazy import lazy_attribute
+from optisight.errors import ConfigError as ConfigError
+from optisight.errors import MissingExtraError as MissingExtraError
+from optisight.errors import OptiSightError as OptiSightError
+
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+_EXPORTS: dict[str, str] = {
+    # running episodes and suites
+    "run_episode": "optisight.evaluation.runner",
+    "EpisodeHooks": "optisight.evaluation.runner",
+    "run_suite": "optisight.evaluation.suite_runner",
+    "read_results": "optisight.evaluation.suite_runner",
+    "summarize": "optisight.evaluation.aggregate",
+    "EpisodeRecord": "optisight.evaluation.records",
+    "EpisodeMetrics": "optisight.evaluation.records",
+    # configuration
+    "RunConfig": "optisight.evaluation.config",
+    "AgentConfig": "optisight.agent.config",
+    "SimConfig": "optisight.sim.base",
+    # registries and factories
+    "SIMULATORS": "optisight.sim.registry",
+    "make_simulator": "optisight.sim.registry",
+    "GROUNDERS": "optisight.perception.base",
+    "make_grounder": "optisight.perception.base",
+    "REASONERS": "optisight.reasoning.base",
+    "make_reasoner": "optisight.reasoning.base",
+    "POLICIES": "optisight.evaluation.policies",
+    "make_policy": "optisight.evaluation.policies",
+    "policy_names": "optisight.evaluation.policies",
+    # scenarios
+    "Scenario": "optisight.scenarios.scenario",
+    "Category": "optisight.scenarios.scenario",
+    "SceneSpec": "optisight.scenarios.spec",
+    "SUITES": "optisight.scenarios.suites",
+    "get_scenario": "optisight.scenarios.suites",
+    "get_suite": "optisight.scenarios.suites",
+    "all_scenarios": "optisight.scenarios.suites",
+    "load_scene": "optisight.scenarios.spec",
+    "load_scenario_file": "optisight.sim.habitat.external",
+    # reports
+    "write_report": "optisight.reports.report",
+}
+"""Public name -> the module that defines it (imported on first access)."""
+
+__all__ = sorted(
+    ["ConfigError", "MissingExtraError", "OptiSightError", "__version__", *_EXPORTS]
+)
+
+
+def __getattr__(name: str) -> Any:
+    return lazy_attribute(__name__, _EXPORTS, name)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -1,1 +1,27 @@
-"""cli package."""
+"""The ``optisight`` command.
+
+Public names load on first access (PEP 562), so importing the package imports nothing heavy.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from optisight._lazy import lazy_attribute
+
+_EXPORTS: dict[str, str] = {
+    "build_parser": "optisight.cli.main",
+    "main": "optisight.cli.main",
+}
+"""Public name -> the module that defines it."""
+
+__all__ = sorted(_EXPORTS)
+
+
+
+def __getattr__(name: str) -> Any:
+    return lazy_attribute(__name__, _EXPORTS, name)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

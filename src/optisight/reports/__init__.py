@@ -1,1 +1,29 @@
-"""reports package."""
+"""Reports and figures from episode records.
+
+Public names load on first access (PEP 562), so importing the package imports nothing heavy.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from optisight._lazy import lazy_attribute
+
+_EXPORTS: dict[str, str] = {
+    "write_report": "optisight.reports.report",
+    "draw_episode": "optisight.reports.episode",
+    "episode_artefacts": "optisight.reports.episode",
+    "save_trajectory": "optisight.reports.episode",
+}
+"""Public name -> the module that defines it."""
+
+__all__ = sorted(_EXPORTS)
+
+
+
+def __getattr__(name: str) -> Any:
+    return lazy_attribute(__name__, _EXPORTS, name)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -1,1 +1,29 @@
-"""server package."""
+"""The perception/VLM server (needs the ``server`` extra; loaded on first use).
+
+Public names load on first access (PEP 562), so importing the package imports nothing heavy.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from optisight._lazy import lazy_attribute
+
+_EXPORTS: dict[str, str] = {
+    "LoadedModels": "optisight.server.app",
+    "create_app": "optisight.server.app",
+    "load_models": "optisight.server.app",
+    "serve": "optisight.server.app",
+}
+"""Public name -> the module that defines it."""
+
+__all__ = sorted(_EXPORTS)
+
+
+
+def __getattr__(name: str) -> Any:
+    return lazy_attribute(__name__, _EXPORTS, name)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})
