@@ -1,6 +1,7 @@
 # OptiSight — two commands do all set-up on a fresh Debian/Ubuntu machine:
 #   make demo   creates .venv, installs, runs the default episodes, prints where outputs are
 #   make test   creates .venv, installs with test extras (torch pinned first), runs pytest
+#   (make test-fast skips the tests marked slow; make lint also checks ruff format)
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV ?= .venv
@@ -12,7 +13,7 @@ OUT ?= outputs/demo
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test lint typecheck sysdeps clean
+.PHONY: demo test test-fast lint typecheck sysdeps clean
 
 sysdeps:
 	@if ! dpkg -s $(SYS_PKGS) >/dev/null 2>&1; then \
@@ -45,8 +46,13 @@ demo: sysdeps $(VENV)/.core
 test: sysdeps $(VENV)/.test
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
+# Leaves out the tests marked slow (listed in tests/slow_tests.txt: measured over ~10 s).
+test-fast: sysdeps $(VENV)/.test
+	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
+
 lint: $(VENV)/.test
 	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/lint-imports
 
 typecheck: $(VENV)/.test

@@ -271,7 +271,12 @@ def test_openai_reasoner_client_talks_to_the_server(server) -> None:
     cfg = client.OpenAIReasonerConfig(base_url=server.url + "/v1", api_key=TOKEN, max_tokens=6)
     with client.OpenAIReasoner(cfg) as reasoner:
         reply = reasoner.ask("search", obs, ReasonerContext())
-    assert reply is not None  # random weights: the reasoner falls back, but the call succeeds
+    # The server answered (no error, at least one HTTP attempt) through the VLM path ...
+    assert reply.used_vlm and reply.error is None and reply.attempts >= 1
+    assert reply.state == "search" and reply.backend and isinstance(reply.raw_text, str)
+    # ... and random weights produce text the parser rejects or accepts, never both ways.
+    if not reply.parse_ok:
+        assert reply.next_action is cfg.fallback_action
 
 
 def test_startup_errors_surface_with_the_log() -> None:
