@@ -120,3 +120,19 @@ def test_exit_codes(tmp_path: Path) -> None:
     assert failed.returncode == 1 and "no episode records" in failed.stderr
     helped = _cli("--help")
     assert helped.returncode == 0 and "3    --strict only" in helped.stdout
+
+
+def test_perceive_takes_the_same_config_layers(tmp_path: Path) -> None:
+    cfg_file = tmp_path / "perceive.toml"
+    cfg_file.write_text('grounder = "sim-semantic"\n[sim_config]\nwidth = 120\nheight = 90\n')
+    out = tmp_path / "p"
+    assert main(["perceive", "--scenario", SCENARIO, "--config", str(cfg_file),
+                 "--set", "sim_config.height=72", "--out", str(out)]) == 0
+    data = json.loads((out / "detections.json").read_text())
+    run_config = data["config"]["run_config"]
+    assert run_config["grounder"] == "sim-semantic" and data["oracle"] is True
+    assert (run_config["sim_config"]["width"], run_config["sim_config"]["height"]) == (120, 72)
+    assert run_config["sim_config"]["render_segmentation"] is True  # the oracle needs it
+    from PIL import Image
+
+    assert Image.open(out / "overlay.png").size == (120, 72)

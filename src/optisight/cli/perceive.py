@@ -346,7 +346,8 @@ def _save_topdown(
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_title(title, fontsize=9)
-    ax.legend(loc="upper right", fontsize=6)
+    if ax.get_legend_handles_labels()[0]:  # nothing labelled when no door was found
+        ax.legend(loc="upper right", fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     log.info(
