@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -177,3 +178,19 @@ def test_print_config_shows_every_path(capsys: pytest.CaptureFixture[str]) -> No
     printed = yaml.safe_load(capsys.readouterr().out)
     assert printed["sim_config"]["width"] == 222
     assert set(printed["agent_config"]["planner"]) == set(RunConfig().agent_config.planner.__dict__)
+
+
+def test_token_goes_to_the_environment_never_the_config(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("OPTISIGHT_API_KEY", "before")
+    cfg = _resolve("--api-key", "sk-alias-1")  # the hidden, deprecated alias of --token
+    assert os.environ["OPTISIGHT_API_KEY"] == "sk-alias-1"
+    cfg = _resolve("--token", "sk-token-2")
+    assert os.environ["OPTISIGHT_API_KEY"] == "sk-token-2"
+    assert "sk-" not in json.dumps(cfg.to_dict())
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for command in ("run", "eval", "perceive", "serve"):
+        shown = sub.choices[command].format_help()
+        assert "--token" in shown and "--api-key" not in shown, command
+    for command in ("run", "eval"):
+        shown = sub.choices[command].format_help()
+        assert "--no-progress" in shown and "--quiet" not in shown, command
