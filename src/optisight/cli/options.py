@@ -6,7 +6,8 @@ other, lowest first::
     RunConfig defaults < --config FILE < convenience flags < --set PATH=VALUE
 
 then fills ``OPTISIGHT_VLM_URL`` / ``OPTISIGHT_VLM_MODEL`` (openai reasoner) and
-``OPTISIGHT_GROUNDER_URL`` (remote grounder) where no layer set them. The environment is read
+``OPTISIGHT_GROUNDER_URL`` (remote grounder) where no layer set them (not when replaying a
+``metrics.json``, whose config is already complete). The environment is read
 here and nowhere below the CLI, so what it contributed is in the resolved config and its hash.
 The bearer token (``--token`` or ``OPTISIGHT_API_KEY``) is a secret: it stays in the
 environment, which worker processes inherit, and never enters a config.
@@ -144,7 +145,8 @@ def resolve_config(args: argparse.Namespace, base: RunConfig | None = None) -> R
         cfg = apply_layer(cfg, layer, f"--config {args.config}")
     cfg = apply_layer(cfg, _flag_layer(args, cfg), "flags")
     cfg = apply_layer(cfg, parse_set(getattr(args, "set", []) or []), "--set")
-    cfg = apply_layer(cfg, env_layer(cfg, os.environ), "environment")
+    if not recorded:  # a replayed record's config is complete: the environment adds nothing
+        cfg = apply_layer(cfg, env_layer(cfg, os.environ), "environment")
     check_backend_names(
         {"agent": cfg.agent, "grounder": cfg.grounder, "fallback_grounder": cfg.fallback_grounder,
          "reasoner": cfg.reasoner, "sim": cfg.sim},

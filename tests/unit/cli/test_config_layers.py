@@ -194,3 +194,19 @@ def test_token_goes_to_the_environment_never_the_config(monkeypatch: pytest.Monk
     for command in ("run", "eval"):
         shown = sub.choices[command].format_help()
         assert "--no-progress" in shown and "--quiet" not in shown, command
+
+
+def test_a_replayed_record_ignores_the_environment(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    recorded = RunConfig(reasoner="openai", reasoner_options={"model": "m"})
+    metrics = tmp_path / "metrics.json"
+    metrics.write_text(json.dumps({"scenario_id": "smoke-turn-around-v1", "seed": 4,
+                                   "config": recorded.to_dict(), "config_hash": "x"}))
+    monkeypatch.setenv("OPTISIGHT_VLM_URL", "http://elsewhere/v1")
+    p = argparse.ArgumentParser()
+    add_agent_options(p)
+    resolved = resolve_config(p.parse_args(["--config", str(metrics)]))
+    assert resolved.config == recorded
+    assert resolved.recorded == {"scenario_id": "smoke-turn-around-v1", "seed": 4}
+    assert _resolve("--reasoner", "openai").reasoner_options["base_url"] == "http://elsewhere/v1"
