@@ -28,7 +28,6 @@ from pathlib import Path
 from typing import Any
 
 import draccus
-import tomllib
 import yaml
 
 from optisight.errors import ConfigError
@@ -65,10 +64,10 @@ def read_config_file(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
         if suffix == ".json":
             data = json.loads(text)
         elif suffix == ".toml":
-            data = tomllib.loads(text)
+            data = _load_toml(text)
         else:
             data = yaml.safe_load(text) or {}
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError, yaml.YAMLError) as exc:
+    except (json.JSONDecodeError, ValueError, yaml.YAMLError) as exc:  # TOML errors: ValueError
         raise ConfigError(f"--config {path}: does not parse: {exc}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"--config {path}: expected a mapping of config fields at the top")
@@ -173,6 +172,17 @@ def apply_layer(cfg: RunConfig, layer: Mapping[str, Any], option: str) -> RunCon
 def dump_config(cfg: RunConfig) -> str:
     """The config as YAML, one dotted path per leaf reachable with ``--set`` (for humans)."""
     return yaml.safe_dump(cfg.to_dict(), sort_keys=False, default_flow_style=False)
+
+
+def _load_toml(text: str) -> Any:
+    """TOML with the standard library (3.11+), else the ``toml`` package draccus brings."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import toml
+
+        return toml.loads(text)
+    return tomllib.loads(text)
 
 
 def _deep_merge(base: dict[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
