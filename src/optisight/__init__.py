@@ -56,9 +56,7 @@ _EXPORTS: dict[str, str] = {
 }
 """Public name -> the module that defines it (imported on first access)."""
 
-__all__ = sorted(
-    ["ConfigError", "MissingExtraError", "OptiSightError", "__version__", *_EXPORTS]
-)
+__all__ = sorted(["ConfigError", "MissingExtraError", "OptiSightError", "__version__", *_EXPORTS])
 
 
 def __getattr__(name: str) -> Any:

@@ -45,16 +45,33 @@ def test_replay_from_metrics_json_is_identical(
 ) -> None:
     monkeypatch.delenv("OPTISIGHT_API_KEY", raising=False)
     first, again = tmp_path / "first", tmp_path / "again"
-    rc = main(["run", "--scenario", SCENARIO, "--seed", "3", "--out", str(first), *SMALL,
-               "--set", "agent_config.map.safety_margin_m=0.45",
-               "--set", "agent_config.search_turn_deg=15", "--token", SECRET])
+    rc = main(
+        [
+            "run",
+            "--scenario",
+            SCENARIO,
+            "--seed",
+            "3",
+            "--out",
+            str(first),
+            *SMALL,
+            "--set",
+            "agent_config.map.safety_margin_m=0.45",
+            "--set",
+            "agent_config.search_turn_deg=15",
+            "--token",
+            SECRET,
+        ]
+    )
     assert rc == 0, capsys.readouterr()
     recorded = json.loads((first / "metrics.json").read_text())
     assert recorded["config"]["agent_config"]["map"]["safety_margin_m"] == 0.45
     assert recorded["config"]["agent_config"]["search_turn_deg"] == 15.0
 
-    assert main(["run", "--config", str(first / "metrics.json"), "--out", str(again),
-                 "--no-progress"]) == 0
+    assert (
+        main(["run", "--config", str(first / "metrics.json"), "--out", str(again), "--no-progress"])
+        == 0
+    )
     replayed = json.loads((again / "metrics.json").read_text())
     assert (replayed["scenario_id"], replayed["seed"]) == (SCENARIO, 3)
     assert replayed["config"] == recorded["config"]
@@ -76,9 +93,22 @@ def test_replay_from_metrics_json_is_identical(
 
 def test_eval_results_hold_no_secret_and_the_versions(tmp_path: Path) -> None:
     out = tmp_path / "eval"
-    done = _cli("eval", "--scenario", SCENARIO, "--runs", "1", "--workers", "1", "--out",
-                str(out), "--no-artefacts", "--max-actions", "40", *SMALL,
-                env={"OPTISIGHT_API_KEY": SECRET})
+    done = _cli(
+        "eval",
+        "--scenario",
+        SCENARIO,
+        "--runs",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        str(out),
+        "--no-artefacts",
+        "--max-actions",
+        "40",
+        *SMALL,
+        env={"OPTISIGHT_API_KEY": SECRET},
+    )
     assert done.returncode == 0, done.stderr
     for path in out.rglob("*"):
         if path.is_file():
@@ -93,9 +123,14 @@ def test_versions_are_read_without_importing_torch() -> None:
         "v = package_versions({'grounder': 'grounded-sam'}); "
         "print(json.dumps([sorted(v), 'torch' in sys.modules]))"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=True,
-                          env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
     names, torch_imported = json.loads(done.stdout)
     assert not torch_imported
     pytest.importorskip("torch")
@@ -126,8 +161,22 @@ def test_perceive_takes_the_same_config_layers(tmp_path: Path) -> None:
     cfg_file = tmp_path / "perceive.toml"
     cfg_file.write_text('grounder = "sim-semantic"\n[sim_config]\nwidth = 120\nheight = 90\n')
     out = tmp_path / "p"
-    assert main(["perceive", "--scenario", SCENARIO, "--config", str(cfg_file),
-                 "--set", "sim_config.height=72", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "perceive",
+                "--scenario",
+                SCENARIO,
+                "--config",
+                str(cfg_file),
+                "--set",
+                "sim_config.height=72",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     data = json.loads((out / "detections.json").read_text())
     run_config = data["config"]["run_config"]
     assert run_config["grounder"] == "sim-semantic" and data["oracle"] is True

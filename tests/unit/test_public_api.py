@@ -24,8 +24,20 @@ PACKAGES = (
     "optisight.scenarios",
     "optisight.sim",
 )
-HEAVY = ("numpy", "mujoco", "torch", "transformers", "httpx", "scipy", "skimage", "PIL",
-         "matplotlib", "habitat_sim", "fastapi", "draccus")
+HEAVY = (
+    "numpy",
+    "mujoco",
+    "torch",
+    "transformers",
+    "httpx",
+    "scipy",
+    "skimage",
+    "PIL",
+    "matplotlib",
+    "habitat_sim",
+    "fastapi",
+    "draccus",
+)
 
 
 @pytest.mark.parametrize("package", PACKAGES)
@@ -66,9 +78,14 @@ def test_import_optisight_loads_nothing_heavy() -> None:
         "optisight.agent, optisight.scenarios, optisight.perception, optisight.server; "
         "print(json.dumps(sorted(sys.modules)))"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=True,
-                          env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
     loaded = json.loads(done.stdout)
     heavy = sorted({m.split(".")[0] for m in loaded} & set(HEAVY))
     assert heavy == [], f"import optisight loaded {heavy}"

@@ -21,7 +21,6 @@ _EXPORTS: dict[str, str] = {
 __all__ = sorted(_EXPORTS)
 
 
-
 def __getattr__(name: str) -> Any:
     return lazy_attribute(__name__, _EXPORTS, name)
 

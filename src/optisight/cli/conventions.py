@@ -38,8 +38,7 @@ EXIT_CODES_EPILOG = """exit codes:
 def add_progress_option(parser: Any, help_text: str = "no progress output") -> None:
     """Add ``--no-progress`` (``--quiet`` kept as a hidden alias)."""
     parser.add_argument("--no-progress", action="store_true", dest="no_progress", help=help_text)
-    parser.add_argument("--quiet", action="store_true", dest="no_progress",
-                        help=argparse.SUPPRESS)
+    parser.add_argument("--quiet", action="store_true", dest="no_progress", help=argparse.SUPPRESS)
 
 
 def add_strict_option(parser: Any, help_text: str) -> None:

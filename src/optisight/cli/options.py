@@ -74,14 +74,28 @@ class Resolved:
 def add_config_options(parser: argparse.ArgumentParser) -> None:
     """Add ``--config``, ``--set`` and ``--print-config``."""
     g = parser.add_argument_group("configuration (defaults < --config < flags < --set)")
-    g.add_argument("--config", type=Path, default=None, metavar="FILE",
-                   help="run config file (YAML, TOML or JSON; any subset of the fields), or a "
-                        "recorded DIR/metrics.json to replay that run")
-    g.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="set",
-                   help="set any config field by its dotted path, typed from the config "
-                        "classes, e.g. agent_config.map.safety_margin_m=0.4 (repeatable)")
-    g.add_argument("--print-config", action="store_true",
-                   help="print the resolved config as YAML (every settable path) and exit")
+    g.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="run config file (YAML, TOML or JSON; any subset of the fields), or a "
+        "recorded DIR/metrics.json to replay that run",
+    )
+    g.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        dest="set",
+        help="set any config field by its dotted path, typed from the config "
+        "classes, e.g. agent_config.map.safety_margin_m=0.4 (repeatable)",
+    )
+    g.add_argument(
+        "--print-config",
+        action="store_true",
+        help="print the resolved config as YAML (every settable path) and exit",
+    )
 
 
 def add_agent_options(parser: argparse.ArgumentParser) -> None:
@@ -90,45 +104,98 @@ def add_agent_options(parser: argparse.ArgumentParser) -> None:
     choices = backend_choices()
     d = RunConfig()
     g = parser.add_argument_group("agent")
-    g.add_argument("--agent", choices=choices["agent"], default=None,
-                   help=f"policy (default {d.agent})")
-    g.add_argument("--grounder", choices=choices["grounder"], default=None,
-                   help=f"grounder backend (default {d.grounder}; sim-semantic is the ORACLE)")
-    g.add_argument("--grounder-url", default=None,
-                   help="perception server URL (implies --grounder remote; else "
-                        "$OPTISIGHT_GROUNDER_URL for it)")
-    g.add_argument("--grounder-option", action="append", default=[], metavar="KEY=VALUE",
-                   help="extra grounder option (VALUE parsed as JSON when it can be); repeatable")
-    g.add_argument("--fallback-grounder", choices=choices["fallback_grounder"], default=None,
-                   help="weight-free grounder used when the primary one fails")
-    g.add_argument("--reasoner", choices=choices["reasoner"], default=None,
-                   help=f"reasoner backend (default {d.reasoner}: no VLM)")
-    g.add_argument("--vlm-url", default=None,
-                   help="OpenAI-compatible server root ending in /v1 (implies --reasoner "
-                        "openai; else $OPTISIGHT_VLM_URL for it)")
-    g.add_argument("--vlm-model", default=None,
-                   help="model name the VLM server knows (else $OPTISIGHT_VLM_MODEL)")
-    g.add_argument("--reasoner-option", action="append", default=[], metavar="KEY=VALUE",
-                   help="extra reasoner option (VALUE parsed as JSON when it can be); repeatable")
-    g.add_argument("--async-reasoning", action="store_true",
-                   help="run reasoner requests in the background while the robot keeps scanning "
-                        "(default: blocking, for reproducible timing)")
+    g.add_argument(
+        "--agent", choices=choices["agent"], default=None, help=f"policy (default {d.agent})"
+    )
+    g.add_argument(
+        "--grounder",
+        choices=choices["grounder"],
+        default=None,
+        help=f"grounder backend (default {d.grounder}; sim-semantic is the ORACLE)",
+    )
+    g.add_argument(
+        "--grounder-url",
+        default=None,
+        help="perception server URL (implies --grounder remote; else "
+        "$OPTISIGHT_GROUNDER_URL for it)",
+    )
+    g.add_argument(
+        "--grounder-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra grounder option (VALUE parsed as JSON when it can be); repeatable",
+    )
+    g.add_argument(
+        "--fallback-grounder",
+        choices=choices["fallback_grounder"],
+        default=None,
+        help="weight-free grounder used when the primary one fails",
+    )
+    g.add_argument(
+        "--reasoner",
+        choices=choices["reasoner"],
+        default=None,
+        help=f"reasoner backend (default {d.reasoner}: no VLM)",
+    )
+    g.add_argument(
+        "--vlm-url",
+        default=None,
+        help="OpenAI-compatible server root ending in /v1 (implies --reasoner "
+        "openai; else $OPTISIGHT_VLM_URL for it)",
+    )
+    g.add_argument(
+        "--vlm-model",
+        default=None,
+        help="model name the VLM server knows (else $OPTISIGHT_VLM_MODEL)",
+    )
+    g.add_argument(
+        "--reasoner-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra reasoner option (VALUE parsed as JSON when it can be); repeatable",
+    )
+    g.add_argument(
+        "--async-reasoning",
+        action="store_true",
+        help="run reasoner requests in the background while the robot keeps scanning "
+        "(default: blocking, for reproducible timing)",
+    )
     add_token_option(g)
-    g.add_argument("--sim", choices=choices["sim"], default=None,
-                   help=f"simulator (default {d.sim})")
-    g.add_argument("--width", type=int, default=None,
-                   help=f"image width in pixels (default {d.sim_config.width})")
-    g.add_argument("--height", type=int, default=None,
-                   help=f"image height in pixels (default {d.sim_config.height})")
-    g.add_argument("--max-actions", type=int, default=None,
-                   help=f"action budget per episode (default {d.agent_config.max_actions})")
+    g.add_argument(
+        "--sim", choices=choices["sim"], default=None, help=f"simulator (default {d.sim})"
+    )
+    g.add_argument(
+        "--width",
+        type=int,
+        default=None,
+        help=f"image width in pixels (default {d.sim_config.width})",
+    )
+    g.add_argument(
+        "--height",
+        type=int,
+        default=None,
+        help=f"image height in pixels (default {d.sim_config.height})",
+    )
+    g.add_argument(
+        "--max-actions",
+        type=int,
+        default=None,
+        help=f"action budget per episode (default {d.agent_config.max_actions})",
+    )
 
 
 def add_token_option(group: Any, help_text: str | None = None) -> None:
     """Add ``--token`` (the one name for the bearer token; ``--api-key`` is a hidden alias)."""
-    group.add_argument("--token", default=None, dest="token",
-                       help=help_text or f"bearer token for the perception/VLM servers (else "
-                                         f"${TOKEN_ENV}; never written to outputs)")
+    group.add_argument(
+        "--token",
+        default=None,
+        dest="token",
+        help=help_text
+        or f"bearer token for the perception/VLM servers (else "
+        f"${TOKEN_ENV}; never written to outputs)",
+    )
     group.add_argument("--api-key", dest="token", help=argparse.SUPPRESS)  # deprecated alias
 
 
@@ -148,8 +215,13 @@ def resolve_config(args: argparse.Namespace, base: RunConfig | None = None) -> R
     if not recorded:  # a replayed record's config is complete: the environment adds nothing
         cfg = apply_layer(cfg, env_layer(cfg, os.environ), "environment")
     check_backend_names(
-        {"agent": cfg.agent, "grounder": cfg.grounder, "fallback_grounder": cfg.fallback_grounder,
-         "reasoner": cfg.reasoner, "sim": cfg.sim},
+        {
+            "agent": cfg.agent,
+            "grounder": cfg.grounder,
+            "fallback_grounder": cfg.fallback_grounder,
+            "reasoner": cfg.reasoner,
+            "sim": cfg.sim,
+        },
         "config",
     )
     token = getattr(args, "token", None)
@@ -179,8 +251,10 @@ def env_layer(cfg: RunConfig, environ: Any) -> dict[str, Any]:
     for var, (backend_field, backend, path) in ENV_SETTINGS.items():
         value = environ.get(var)
         options_name, key = path.split(".")
-        if value and getattr(cfg, backend_field) == backend and key not in getattr(
-            cfg, options_name
+        if (
+            value
+            and getattr(cfg, backend_field) == backend
+            and key not in getattr(cfg, options_name)
         ):
             layer.setdefault(options_name, {})[key] = value
     return layer
@@ -201,8 +275,10 @@ def _flag_layer(args: argparse.Namespace, cfg: RunConfig) -> dict[str, Any]:
     for dest, value in flags.items():
         if value is not None:
             _put(layer, FLAG_PATHS[dest], value)
-    for option, dest, section in (("--grounder-option", "grounder_option", "grounder_options"),
-                                  ("--reasoner-option", "reasoner_option", "reasoner_options")):
+    for option, dest, section in (
+        ("--grounder-option", "grounder_option", "grounder_options"),
+        ("--reasoner-option", "reasoner_option", "reasoner_options"),
+    ):
         for key, value in _key_values(getattr(args, dest, []) or [], option).items():
             _put(layer, f"{section}.{key}", value)
     if getattr(args, "async_reasoning", False):

@@ -57,18 +57,36 @@ def test_config_file_in_each_format(tmp_path: Path, name: str) -> None:
 def test_precedence_defaults_file_flags_set(tmp_path: Path) -> None:
     path = tmp_path / "run.yaml"
     path.write_text(FILES["run.yaml"])
-    cfg = _resolve("--config", str(path), "--width", "300", "--max-actions", "88",
-                   "--set", "agent_config.max_actions=99")
+    cfg = _resolve(
+        "--config",
+        str(path),
+        "--width",
+        "300",
+        "--max-actions",
+        "88",
+        "--set",
+        "agent_config.max_actions=99",
+    )
     assert cfg.sim_config.width == 300  # flag over file
     assert cfg.agent_config.max_actions == 99  # --set over flag
     assert cfg.agent == "spin-and-go"  # file over default
 
 
 def test_set_is_nested_and_typed_from_the_dataclasses() -> None:
-    cfg = _resolve("--set", "agent_config.map.safety_margin_m=0.4", "--set", "sim_config.width=640",
-                   "--set", "agent_config.search_left_first=false",
-                   "--set", "fallback_grounder=depth-geometry", "--set", "fallback_grounder=null",
-                   "--set", "grounder_options.timeout_s=2.5")
+    cfg = _resolve(
+        "--set",
+        "agent_config.map.safety_margin_m=0.4",
+        "--set",
+        "sim_config.width=640",
+        "--set",
+        "agent_config.search_left_first=false",
+        "--set",
+        "fallback_grounder=depth-geometry",
+        "--set",
+        "fallback_grounder=null",
+        "--set",
+        "grounder_options.timeout_s=2.5",
+    )
     assert cfg.agent_config.map.safety_margin_m == 0.4
     assert cfg.sim_config.width == 640 and isinstance(cfg.sim_config.width, int)
     assert cfg.agent_config.search_left_first is False
@@ -133,12 +151,16 @@ def test_environment_lands_in_the_config_and_its_hash(monkeypatch: pytest.Monkey
     monkeypatch.setenv("OPTISIGHT_VLM_MODEL", "tiny-vlm")
     monkeypatch.setenv("OPTISIGHT_GROUNDER_URL", "http://127.0.0.1:9200")
     from_env = _resolve("--reasoner", "openai", "--grounder", "remote")
-    assert from_env.reasoner_options == {"base_url": "http://127.0.0.1:9100/v1",
-                                         "model": "tiny-vlm"}
+    assert from_env.reasoner_options == {
+        "base_url": "http://127.0.0.1:9100/v1",
+        "model": "tiny-vlm",
+    }
     assert from_env.grounder_options == {"url": "http://127.0.0.1:9200"}
     assert config_hash(from_env.identity()) != config_hash(plain.identity())
-    assert _resolve("--reasoner", "openai", "--vlm-url", "http://x/v1").reasoner_options[
-        "base_url"] == "http://x/v1"  # an explicit flag wins over the environment
+    assert (
+        _resolve("--reasoner", "openai", "--vlm-url", "http://x/v1").reasoner_options["base_url"]
+        == "http://x/v1"
+    )  # an explicit flag wins over the environment
     # The default pipeline does not use them: same config, same hash.
     assert config_hash(_resolve().identity()) == config_hash(RunConfig().identity())
 
@@ -201,8 +223,16 @@ def test_a_replayed_record_ignores_the_environment(
 ) -> None:
     recorded = RunConfig(reasoner="openai", reasoner_options={"model": "m"})
     metrics = tmp_path / "metrics.json"
-    metrics.write_text(json.dumps({"scenario_id": "smoke-turn-around-v1", "seed": 4,
-                                   "config": recorded.to_dict(), "config_hash": "x"}))
+    metrics.write_text(
+        json.dumps(
+            {
+                "scenario_id": "smoke-turn-around-v1",
+                "seed": 4,
+                "config": recorded.to_dict(),
+                "config_hash": "x",
+            }
+        )
+    )
     monkeypatch.setenv("OPTISIGHT_VLM_URL", "http://elsewhere/v1")
     p = argparse.ArgumentParser()
     add_agent_options(p)
