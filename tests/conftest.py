@@ -54,6 +54,13 @@ def slow_test_ids(path: Path = SLOW_TESTS_FILE) -> set[str]:
     return {line for line in lines if line}
 
 
+def _importable(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # a finder that refuses the module, a broken install
+        return False
+
+
 def _is_listed(nodeid: str, listed: set[str]) -> bool:
     file_part = nodeid.split("::", 1)[0]
     base = nodeid.split("[", 1)[0]
@@ -66,7 +73,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     missing = {
         marker: reason
         for marker, (modules, reason) in _NEEDS.items()
-        if any(importlib.util.find_spec(m) is None for m in modules)
+        if not all(_importable(m) for m in modules)
     }
     for item in items:
         if _is_listed(item.nodeid, listed):

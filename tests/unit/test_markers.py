@@ -41,3 +41,43 @@ def test_listed_tests_are_marked_slow_and_left_out_by_test_fast() -> None:
     assert LISTED in listed and UNLISTED not in listed
     fast = _collect("-m", "not slow")
     assert UNLISTED in fast and LISTED not in fast
+
+
+HIDE_TORCH = '''
+import sys
+
+class _Hide:
+    """Make torch and transformers look uninstalled."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in ("torch", "transformers"):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return None
+
+sys.meta_path.insert(0, _Hide())
+'''
+
+
+def test_torch_tests_skip_themselves_without_torch(tmp_path: Path) -> None:
+    (tmp_path / "sitecustomize.py").write_text(HIDE_TORCH)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-rs",
+            "-p",
+            "no:cacheprovider",
+            "tests/unit/server/test_tiny.py",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])},
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "needs torch + transformers" in done.stdout
+    assert " passed" not in done.stdout and " skipped" in done.stdout
