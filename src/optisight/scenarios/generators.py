@@ -1,9 +1,11 @@
 """Parametric scene builders: a start room, its exit into a corridor, wall features, furniture.
 
-A scene is described by a :class:`RoomPlan` (plain data) and built by :func:`build_scene`, which
-draws the seeded details (small furniture jitter, colour variations) from a
-``numpy.random.Generator``. Every wall feature and the exit are placed by a world point ``at``
-near a wall of the start room: the nearest polygon edge is used, so plans read like floor plans.
+A scene is described by a :class:`RoomPlan` (plain, validated data that scenario files carry
+as their ``plan`` scene, see :mod:`optisight.scenarios.file_format`) and built by
+:func:`build_scene`, which draws the seeded details (small furniture jitter, colour variations)
+from a ``numpy.random.Generator``. Every wall feature and the exit are placed by a world point
+``at`` near a wall of the start room: the nearest polygon edge is used, so plans read like floor
+plans.
 
 Geometry conventions:
 
@@ -26,10 +28,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from pydantic import ConfigDict
+from pydantic.dataclasses import dataclass
 
 from optisight.errors import SceneSpecError
 from optisight.scenarios.spec import (
@@ -86,8 +89,12 @@ DEFAULT_COLORS: dict[str, tuple[float, float, float]] = {
 }
 """Base colour (linear RGB) per object kind; :func:`build_scene` varies it per seed."""
 
+_PLAN_CONFIG = ConfigDict(extra="forbid")
+"""Plans are validated data (pydantic dataclasses): unknown fields are errors, so a plan read
+from a scenario file names its bad field (``scene.plan.furniture.0.kind``)."""
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, config=_PLAN_CONFIG)
 class ExitPlan:
     """The exit doorway of the start room and the corridor behind it.
 
@@ -117,7 +124,7 @@ class ExitPlan:
     corridor_wall_material: str = "paint_white"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=_PLAN_CONFIG)
 class WallFeature:
     """A window, closed closet door, painting, door-like painting or mirror on a start-room wall.
 
@@ -138,7 +145,7 @@ class WallFeature:
     material: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=_PLAN_CONFIG)
 class Furniture:
     """A piece of furniture or an obstacle.
 
@@ -163,7 +170,7 @@ class Furniture:
     material: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, config=_PLAN_CONFIG)
 class RoomPlan:
     """A whole scene as a floor plan.
 

@@ -9,26 +9,25 @@ Every layout leaves about 1.5 m around and between obstacles (the agent keeps 0.
 furniture), starts at least 0.3 m from walls (except the deliberate 0.4 m facing-a-wall case)
 and ends in an exit corridor at least 1.4 m wide and 1.5 m deep. Start-room coordinates are
 on wall centrelines; ``rect_polygon(w, d)`` spans ``[0, w] x [0, d]``.
+
+The scenarios are Python literals of the plan data (:class:`RoomPlan` ...), so that they stay
+readable, reviewed and type-checked next to the generator; ``optisight scenarios export --suite
+paper24 --out DIR`` writes each as a scenario file that runs identically.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-
-import numpy as np
 
 from optisight.scenarios.generators import (
     ExitPlan,
     Furniture,
     RoomPlan,
     WallFeature,
-    build_scene,
     l_polygon,
     rect_polygon,
 )
-from optisight.scenarios.scenario import Category, Scenario
-from optisight.scenarios.spec import SceneSpec
+from optisight.scenarios.scenario import Category, Scenario, plan_scenario
 from optisight.types import Pose
 
 C = Category
@@ -36,13 +35,6 @@ C = Category
 
 def _pose(x_m: float, y_m: float, yaw_deg: float) -> Pose:
     return Pose(x_m, y_m, math.radians(yaw_deg))
-
-
-def _builder(plan: RoomPlan) -> Callable[[np.random.Generator], SceneSpec]:
-    def build(rng: np.random.Generator) -> SceneSpec:
-        return build_scene(plan, rng)
-
-    return build
 
 
 def make_scenario(
@@ -54,15 +46,10 @@ def make_scenario(
     description: str,
     **kwargs: object,
 ) -> Scenario:
-    """A versioned ``exit-<category>-<NN>-v1`` scenario built from a plan."""
-    return Scenario(
-        id=f"exit-{category.value}-{index:02d}-v1",
-        category=category,
-        title=title,
-        build=_builder(plan),
-        start=start,
-        description=description,
-        **kwargs,  # type: ignore[arg-type]
+    """A versioned ``exit-<category>-<NN>-v1`` scenario built from a plan (data, no closure)."""
+    return plan_scenario(
+        f"exit-{category.value}-{index:02d}-v1", category, title, plan, start,
+        description=description, **kwargs,
     )
 
 

@@ -16,38 +16,24 @@ import difflib
 import math
 from collections.abc import Callable
 
-import numpy as np
-
 from optisight.errors import ConfigError
 from optisight.scenarios.generators import (
     ExitPlan,
     Furniture,
     RoomPlan,
     WallFeature,
-    build_scene,
     rect_polygon,
 )
 from optisight.scenarios.paper24 import paper24
-from optisight.scenarios.scenario import Category, Scenario
-from optisight.scenarios.spec import SceneSpec
+from optisight.scenarios.scenario import Category, Scenario, plan_scenario
 from optisight.types import Pose
 
 
 def _smoke_scenario(
     sid: str, category: Category, title: str, plan: RoomPlan, start: Pose, description: str
 ) -> Scenario:
-    def build(rng: np.random.Generator) -> SceneSpec:
-        return build_scene(plan, rng)
-
-    return Scenario(
-        id=sid,
-        category=category,
-        title=title,
-        build=build,
-        start=start,
-        description=description,
-        step_budget=300,
-    )
+    return plan_scenario(sid, category, title, plan, start, description=description,
+                         step_budget=300)
 
 
 def smoke() -> list[Scenario]:

@@ -65,9 +65,9 @@ def test_yaml_files_load_too(tmp_path: Path) -> None:
 
 
 def test_built_in_scenarios_say_they_are_not_external() -> None:
-    from optisight.scenarios.scenario import Scenario
+    from optisight.scenarios.suites import get_scenario
 
-    assert Scenario.external is None
+    assert get_scenario("smoke-turn-around-v1").external is None
 
 
 @pytest.mark.parametrize(
@@ -102,16 +102,16 @@ def test_missing_scene_file_names_the_resolved_path(tmp_path: Path) -> None:
     with pytest.raises(SceneSpecError) as err:
         load_scenario_file(p)
     msg = str(err.value)
-    assert msg.startswith("habitat.scene: scene file not found")
+    assert "\n  habitat.scene: scene file not found" in msg
     assert str(tmp_path / "scenes" / "van-gogh-room.glb") in msg
 
 
 def test_missing_navmesh_and_dataset_config_are_reported(tmp_path: Path) -> None:
     p = _write(tmp_path, _data(habitat={"scene": "scenes/apartment_1.glb", "navmesh": "x.navmesh"}))
-    with pytest.raises(SceneSpecError, match=r"^habitat\.navmesh: navmesh not found"):
+    with pytest.raises(SceneSpecError, match=r"\n  habitat\.navmesh: navmesh not found"):
         load_scenario_file(p)
     p = _write(tmp_path, _data(habitat={"scene": "102343992", "scene_dataset_config": "d.json"}))
-    with pytest.raises(SceneSpecError, match=r"^habitat\.scene_dataset_config: .* not found"):
+    with pytest.raises(SceneSpecError, match=r"\n  habitat\.scene_dataset_config: .* not found"):
         load_scenario_file(p)
 
 
@@ -120,7 +120,7 @@ def test_a_dataset_scene_handle_needs_no_file(tmp_path: Path) -> None:
     habitat = {"scene": "102343992", "scene_dataset_config": "hssd.scene_dataset_config.json"}
     s = scenario_from_dict(_data(habitat=habitat), tmp_path)
     assert s.external.scene == "102343992"
-    assert s.external.scene_dataset_config == (tmp_path / "hssd.scene_dataset_config.json")
+    assert s.external.scene_dataset_config == str(tmp_path / "hssd.scene_dataset_config.json")
     with pytest.raises(SceneSpecError, match=r"habitat\.scene: scene file not found"):
         scenario_from_dict(_data(habitat={"scene": "102343992"}), tmp_path)
 
