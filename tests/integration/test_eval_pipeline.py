@@ -117,8 +117,10 @@ def test_the_default_pipeline_runs_through_run_suite(tmp_path):
     from optisight.evaluation.config import RunConfig
     from optisight.evaluation.suite_runner import run_suite
     from optisight.evaluation.trace import read_trace
+    from optisight.scenarios.suites import get_scenario
 
-    (rec,) = run_suite([SCENARIOS[0]], [0], RunConfig(), tmp_path, workers=1, progress=False)
+    (rec,) = run_suite([get_scenario(SCENARIOS[0])], [0], RunConfig(), tmp_path, workers=1,
+                       progress=False)
     assert rec.error is None, rec.error
     assert rec.agent == "optisight" and rec.metrics is not None
     events = read_trace(episode_dir(tmp_path, SCENARIOS[0], 0) / "trace.jsonl")

@@ -1,10 +1,10 @@
 """Where episodes run: in this process, in a local process pool, or as Ray tasks.
 
-An episode task is addressed by ``(scenario id, seed)`` plus the :class:`RunConfig`; the worker
-rebuilds the scenario with :func:`~optisight.scenarios.suites.get_scenario` (a scenario holds a
-builder callable, so it is not shipped). Every executor hands each finished
-:class:`EpisodeRecord` to a callback in the parent process as soon as it arrives, so that the
-caller can append it to ``results.jsonl`` at once.
+An episode task carries the scenario VALUE (a :class:`~optisight.scenarios.scenario.Scenario`
+is plain data and pickles), the seed and the :class:`RunConfig`; a worker never looks a scenario
+up by id, so a scenario read from a file runs the same in every worker. Every executor hands
+each finished :class:`EpisodeRecord` to a callback in the parent process as soon as it arrives,
+so that the caller can append it to ``results.jsonl`` at once.
 
 * ``local`` with ``workers == 1``: in this process, one episode after the other.
 * ``local`` with ``workers > 1``: that many ``spawn``-ed worker processes, one episode per task,
@@ -27,11 +27,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from optisight.errors import ConfigError, MissingExtraError
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.records import EpisodeRecord, config_hash
+
+if TYPE_CHECKING:
+    from optisight.scenarios.scenario import Scenario
 
 log = logging.getLogger(__name__)
 
@@ -50,21 +53,29 @@ class EpisodeTask:
     """One episode to run.
 
     Attributes:
-        scenario_id: The scenario id (rebuilt in the worker).
+        scenario: The scenario (shipped to the worker as it is).
         seed: The run seed.
         config: The run configuration.
         episode_dir: The episode's output folder.
-        category: The scenario's category (for error records made without the scenario).
         on_end: Artefact hook passed to ``EpisodeHooks(on_end=...)``; must be a module-level
             function so that it pickles.
     """
 
-    scenario_id: str
+    scenario: Scenario
     seed: int
     config: RunConfig
     episode_dir: Path
-    category: str = ""
     on_end: ArtefactHook | None = None
+
+    @property
+    def scenario_id(self) -> str:
+        """The scenario's id."""
+        return self.scenario.id
+
+    @property
+    def category(self) -> str:
+        """The scenario's category name."""
+        return self.scenario.category.value
 
     @property
     def key(self) -> tuple[str, int]:
@@ -100,11 +111,9 @@ def execute_episode(task: EpisodeTask) -> str:
     os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         from optisight.evaluation.runner import EpisodeHooks, run_episode
-        from optisight.scenarios.suites import get_scenario
 
-        scenario = get_scenario(task.scenario_id)
         hooks = EpisodeHooks(on_end=task.on_end)
-        record = run_episode(scenario, task.seed, task.config, task.episode_dir, hooks)
+        record = run_episode(task.scenario, task.seed, task.config, task.episode_dir, hooks)
     except Exception:  # one failing episode must not stop the others
         record = error_record(task, traceback.format_exc())
     return record.to_json()

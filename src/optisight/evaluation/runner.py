@@ -1,6 +1,8 @@
 """Run one episode: the composition root of simulator, oracle, policy and trace.
 
-Trace event types written by this module: ``episode_start``, ``decision``, ``transition``,
+With an output folder, the scenario the episode ran is saved beside its record as
+``scenario.json`` (the scenario file format), so that reports draw an old record with its own
+scene. Trace event types written by this module: ``episode_start``, ``decision``, ``transition``,
 ``step``, ``episode_end``; policies add their own (``reasoner_request``, ``reasoner_reply``,
 ``grounder_call``, ``recovery``, ``plan`` ...).
 """
@@ -29,6 +31,9 @@ from optisight.sim.base import Simulator
 from optisight.types import Observation, StepResult
 
 log = logging.getLogger(__name__)
+
+SCENARIO_FILE = "scenario.json"
+"""The scenario an episode ran, saved in its folder (see :func:`save_scenario`)."""
 
 MAX_IDLE_DECISIONS = 64
 """Consecutive decisions without an action before the loop declares the policy stuck."""
@@ -68,6 +73,14 @@ def make_oracle(scenario: Scenario, seed: int, sim: Simulator) -> MetricsOracle:
     )
 
 
+def save_scenario(scenario: Scenario, out_dir: Path) -> Path:
+    """Write ``scenario`` as ``out_dir/scenario.json`` (read back by the reports)."""
+    from optisight.scenarios.loading import dump_scenario
+
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    return dump_scenario(scenario, Path(out_dir) / SCENARIO_FILE)
+
+
 def versions() -> dict[str, str]:
     """Versions that matter for reproducing a run."""
     import mujoco
@@ -90,9 +103,9 @@ def run_episode(
 ) -> EpisodeRecord:
     """Run one episode and return its record.
 
-    Writes ``trace.jsonl`` (flushed per event) and ``metrics.json`` into ``out_dir`` when
-    given. A crash inside the episode is caught and recorded (with its traceback); the metrics
-    are still computed from the partial trace.
+    Writes ``scenario.json`` (the scenario as a file), ``trace.jsonl`` (flushed per event) and
+    ``metrics.json`` into ``out_dir`` when given. A crash inside the episode is caught and
+    recorded (with its traceback); the metrics are still computed from the partial trace.
     """
     from optisight.evaluation.policies import make_policy
     from optisight.sim.registry import make_simulator
@@ -101,6 +114,8 @@ def run_episode(
     identity = cfg.identity()
     chash = config_hash(identity)
     hooks = hooks or EpisodeHooks()
+    if out_dir is not None:
+        save_scenario(scenario, out_dir)
     trace = TraceWriter(out_dir / "trace.jsonl" if out_dir else None)
     sim: Simulator | None = None
     policy: Policy | None = None
@@ -173,7 +188,7 @@ def run_episode(
         versions=versions(),
     )
     if out_dir is not None:
-        artefacts = {"trace": "trace.jsonl", "metrics": "metrics.json"}
+        artefacts = {"scenario": SCENARIO_FILE, "trace": "trace.jsonl", "metrics": "metrics.json"}
         if hooks.on_end is not None:
             try:
                 artefacts.update(hooks.on_end(record, trace.events, out_dir))

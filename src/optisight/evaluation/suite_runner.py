@@ -4,7 +4,8 @@ Layout of an evaluation folder ``DIR``::
 
     DIR/run.json                     the RunConfig identity, its hash, suite, seeds, versions
     DIR/results.jsonl                one EpisodeRecord per line, appended as each episode ends
-    DIR/episodes/<scenario>/seed-NN/ trace.jsonl, metrics.json, artefacts (trajectory.png ...)
+    DIR/episodes/<scenario>/seed-NN/ trace.jsonl, metrics.json, scenario.json (the scenario
+                                     file it ran), artefacts (trajectory.png ...)
 
 Re-running with the same ``DIR`` skips every ``(scenario, seed)`` already in ``results.jsonl``
 (a crashed episode counts as finished unless ``retry_errors``); a different configuration is
@@ -158,10 +159,16 @@ def _torn_tail_repair(path: Path) -> None:
         fh.truncate(cut)
 
 
-def _resolve(scenarios: Sequence[Scenario | str]) -> list[Scenario]:
-    from optisight.scenarios.suites import get_scenario
+def _check_values(scenarios: Sequence[Scenario]) -> list[Scenario]:
+    from optisight.scenarios.scenario import Scenario
 
-    return [get_scenario(s) if isinstance(s, str) else s for s in scenarios]
+    for s in scenarios:
+        if not isinstance(s, Scenario):
+            raise EvaluationError(
+                f"run_suite takes Scenario values, got {s!r}: resolve ids and files first with "
+                "optisight.scenarios.loading.resolve_scenarios"
+            )
+    return list(scenarios)
 
 
 def _seeds_of(scenario: Scenario, seeds: Sequence[int] | int | None) -> list[int]:
@@ -179,7 +186,7 @@ def _seeds_of(scenario: Scenario, seeds: Sequence[int] | int | None) -> list[int
 
 
 def run_suite(
-    scenarios: Sequence[Scenario | str],
+    scenarios: Sequence[Scenario],
     seeds: Sequence[int] | int | None,
     config: RunConfig,
     out_dir: Path | str,
@@ -196,7 +203,7 @@ def run_suite(
     """Run every ``(scenario, seed)`` episode and return the records of all of them.
 
     Args:
-        scenarios: Scenarios or scenario ids.
+        scenarios: The scenario values (shipped to the workers as they are).
         seeds: Seeds for every scenario, or an int N (the first N seeds of each scenario), or
             ``None`` (all of each scenario's seeds).
         config: The run configuration (resolved before hashing).
@@ -216,7 +223,8 @@ def run_suite(
         records included).
 
     Raises:
-        EvaluationError: The folder holds an evaluation with another configuration.
+        EvaluationError: The folder holds an evaluation with another configuration, or a
+            scenario is not a :class:`Scenario` value (e.g. an id string).
         KeyboardInterrupt: After a clean stop; finished records are kept.
     """
     out = Path(out_dir)
@@ -229,12 +237,11 @@ def run_suite(
     previous = read_results(out)
     _check_compatible(out, identity, chash, previous)
 
-    resolved = list({sc.id: sc for sc in _resolve(scenarios)}.values())  # no duplicates
+    resolved = list({sc.id: sc for sc in _check_values(scenarios)}.values())  # no duplicates
     wanted = [(sc, seed) for sc in resolved for seed in dict.fromkeys(_seeds_of(sc, seeds))]
     latest = {r.key: r for r in dedupe_latest(previous)}
     todo = [
-        EpisodeTask(sc.id, seed, cfg, episode_dir(out, sc.id, seed), sc.category.value,
-                    on_episode_end)
+        EpisodeTask(sc, seed, cfg, episode_dir(out, sc.id, seed), on_episode_end)
         for sc, seed in wanted
         if (sc.id, seed) not in latest
         or (retry_errors and _is_error(latest[(sc.id, seed)]))

@@ -4,6 +4,10 @@
 openings, furniture), the path coloured by FSM state, collisions, the plans (waypoints) and door
 targets from the trace events of type ``plan`` / ``door_target``, and start/end markers. Use it
 as ``EpisodeHooks(on_end=episode_artefacts)`` or pass it to ``run_suite(on_episode_end=...)``.
+
+The scene is the one the episode ran: the ``scenario.json`` saved in its folder (so an old record
+is drawn with its own scene, even after the built-in scenario changed). A scenario on an external
+Habitat scene has no scene spec: its plot shows the success region and the path only.
 """
 
 from __future__ import annotations
@@ -11,7 +15,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -21,6 +25,9 @@ from matplotlib.lines import Line2D
 
 from optisight.evaluation.records import EpisodeRecord
 from optisight.types import Pose
+
+if TYPE_CHECKING:
+    from optisight.scenarios.scenario import Scenario
 
 log = logging.getLogger(__name__)
 
@@ -94,19 +101,80 @@ def _legend(ax: Axes, events: Sequence[dict[str, Any]]) -> None:
     ax.legend(handles=handles, loc="lower right", fontsize=7, framealpha=0.8)
 
 
-def save_trajectory(
-    path: Path, record: EpisodeRecord, events: Sequence[dict[str, Any]], dpi: int = 100
-) -> Path:
-    """Write the top-down trajectory plot of one episode."""
-    from optisight.reports.topdown import draw_scene
+def episode_scenario(record: EpisodeRecord, out_dir: Path) -> Scenario:
+    """The scenario an episode ran: its saved ``scenario.json``, else (a record written before
+    scenarios were saved) the built-in scenario of that id.
+
+    Raises:
+        ConfigError: Neither exists.
+    """
+    from optisight.evaluation.runner import SCENARIO_FILE
+    from optisight.scenarios.loading import load_scenario_file
+
+    saved = Path(out_dir) / SCENARIO_FILE
+    if saved.is_file():
+        return load_scenario_file(saved, check_paths=False)
     from optisight.scenarios.suites import get_scenario
 
-    spec = get_scenario(record.scenario_id).scene(record.seed)
-    x0, y0, x1, y1 = spec.bounds(0.4)
-    scale = 6.0 / max(x1 - x0, y1 - y0)
+    log.info("%s has no %s: drawing the built-in %s", out_dir, SCENARIO_FILE, record.scenario_id)
+    return get_scenario(record.scenario_id)
+
+
+def _figure(bounds: tuple[float, float, float, float]) -> tuple[Figure, Axes]:
+    x0, y0, x1, y1 = bounds
+    scale = 6.0 / max(x1 - x0, y1 - y0, 1e-3)
     fig = Figure(figsize=(max(5.0, (x1 - x0) * scale + 1.2), max(3.5, (y1 - y0) * scale + 1.0)))
-    ax = fig.add_subplot()
-    draw_scene(ax, spec, None, labels=True, legend=False)
+    return fig, fig.add_subplot()
+
+
+def _draw_external(
+    scenario: Scenario, events: Sequence[dict[str, Any]]
+) -> tuple[Figure, Axes]:
+    """Axes for a scene without a spec: the success region and the path's extent."""
+    from optisight.reports.topdown import draw_region
+
+    pts = [e["pose"][:2] for e in events if e.get("type") == "step"]
+    pts += [e["start_pose"][:2] for e in events if e.get("type") == "episode_start"]
+    region = np.asarray(scenario.exit_region or [], dtype=float).reshape(-1, 2)
+    allpts = np.vstack([np.asarray(pts, dtype=float).reshape(-1, 2), region])
+    lo, hi = allpts.min(axis=0) - 0.6, allpts.max(axis=0) + 0.6
+    fig, ax = _figure((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])))
+    if len(region):
+        draw_region(ax, region)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    return fig, ax
+
+
+def save_trajectory(
+    path: Path,
+    record: EpisodeRecord,
+    events: Sequence[dict[str, Any]],
+    dpi: int = 100,
+    scenario: Scenario | None = None,
+) -> Path:
+    """Write the top-down trajectory plot of one episode.
+
+    Args:
+        path: Output PNG.
+        record: The episode's record.
+        events: Its trace events.
+        dpi: Resolution.
+        scenario: The scenario it ran (default: :func:`episode_scenario` of ``path``'s folder).
+    """
+    from optisight.reports.topdown import draw_scene
+
+    sc = scenario if scenario is not None else episode_scenario(record, Path(path).parent)
+    if sc.external is None:
+        spec = sc.scene(record.seed)
+        fig, ax = _figure(spec.bounds(0.4))
+        draw_scene(ax, spec, None, labels=True, legend=False)
+    else:
+        fig, ax = _draw_external(sc, events)
     radius = float(record.config.get("sim_config", {}).get("robot_radius_m", 0.18))
     draw_episode(ax, events, radius)
     _legend(ax, events)

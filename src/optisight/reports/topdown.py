@@ -110,6 +110,19 @@ def draw_scene(
         ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.8)
 
 
+def draw_region(ax: Axes, polygon_xy: Any, label: str = "success region") -> None:
+    """Shade a success polygon (world metres), e.g. an external scene's exit region.
+
+    Args:
+        ax: Matplotlib axes.
+        polygon_xy: ``(N, 2)`` vertices in metres.
+        label: Legend label.
+    """
+    ax.add_patch(Polygon(np.asarray(polygon_xy, dtype=float), closed=True,
+                         facecolor=_SUCCESS_COLOR, alpha=0.25, edgecolor=_SUCCESS_COLOR, lw=1.0,
+                         zorder=1, label=label))
+
+
 def _used_kinds(spec: SceneSpec) -> set[str]:
     kinds = {"exit" if o.is_exit else o.kind for w in spec.walls for o in w.openings}
     return kinds | {d.kind for d in spec.decor}
