@@ -36,9 +36,10 @@ def _demo(args: argparse.Namespace) -> int:
     from optisight.evaluation.suite_runner import run_suite
     from optisight.reports.episode import episode_artefacts
     from optisight.reports.report import write_report
+    from optisight.scenarios.loading import resolve_scenarios
 
     records = run_suite(
-        list(DEMO_SCENARIOS),
+        resolve_scenarios(DEMO_SCENARIOS),
         [0],
         RunConfig(),
         args.out,

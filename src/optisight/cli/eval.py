@@ -1,7 +1,8 @@
 """``optisight eval``: run a suite (scenarios x runs), resumable, and summarize it.
 
     optisight eval --suite paper24 --runs 10 --out DIR [--workers N] [--executor local|ray]
-                   [--ray-address A] [--scenario ID ...] [--retry-errors] [--force-new]
+                   [--ray-address A] [--scenario ID|FILE ...] [--scenario-dir DIR]
+                   [--retry-errors] [--force-new]
                    [agent options: --agent --grounder --reasoner --vlm-url --vlm-model --sim
                     --width --height ...]
 
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from optisight.cli.options import add_agent_options, run_config_from_args
+from optisight.errors import ConfigError
 
 
 def register(subparsers: Any) -> None:
@@ -26,8 +28,12 @@ def register(subparsers: Any) -> None:
         "eval", help="run a suite of scenarios x runs (resumable) and write results.jsonl"
     )
     p.add_argument("--suite", default="paper24", help="suite name (default paper24)")
-    p.add_argument("--scenario", action="append", default=[], metavar="ID",
-                   help="run only this scenario id (repeatable; ids need not be in --suite)")
+    p.add_argument("--scenario", action="append", default=[], metavar="ID|FILE",
+                   help="run only this scenario id or file (repeatable; need not be in --suite)")
+    p.add_argument("--scenario-dir", type=Path, default=None, metavar="DIR",
+                   help="run every scenario file in DIR as the suite (instead of --suite)")
+    p.add_argument("--allow-any-path", action="store_true",
+                   help="let scenario files reference scenes outside their own folder tree")
     p.add_argument("--runs", type=int, default=10,
                    help="runs per scenario: its first N seeds (default 10)")
     p.add_argument("--out", type=Path, required=True, help="evaluation folder")
@@ -51,10 +57,20 @@ def register(subparsers: Any) -> None:
 def _eval(args: argparse.Namespace) -> int:
     from optisight.evaluation.aggregate import summarize
     from optisight.evaluation.suite_runner import RESULTS_FILE, run_suite
-    from optisight.scenarios.suites import get_scenario, get_suite
+    from optisight.scenarios.loading import load_scenario_dir, resolve_scenarios
+    from optisight.scenarios.suites import get_suite
 
     cfg = run_config_from_args(args)
-    scenarios = [get_scenario(s) for s in args.scenario] if args.scenario else get_suite(args.suite)
+    anywhere = args.allow_any_path
+    if args.scenario_dir is not None and args.scenario:
+        raise ConfigError("give --scenario or --scenario-dir, not both")
+    if args.scenario_dir is not None:
+        scenarios = load_scenario_dir(args.scenario_dir, allow_outside_root=anywhere)
+    elif args.scenario:
+        scenarios = resolve_scenarios(args.scenario, allow_outside_root=anywhere)
+    else:
+        scenarios = get_suite(args.suite)
+    suite_name = args.scenario_dir.name if args.scenario_dir is not None else args.suite
     hook = None
     if not args.no_artefacts:
         from optisight.reports.episode import episode_artefacts
@@ -70,7 +86,7 @@ def _eval(args: argparse.Namespace) -> int:
         executor=args.executor,
         ray_address=args.ray_address,
         progress=not args.no_progress,
-        suite_name=None if args.scenario else args.suite,
+        suite_name=None if args.scenario else suite_name,
         retry_errors=args.retry_errors,
         force_new=args.force_new,
         on_episode_end=hook,

@@ -46,7 +46,8 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "perceive", help="detect and localize the door (and obstacles) in a scenario's start view"
     )
-    p.add_argument("--scenario", required=True, help="scenario id (see 'optisight scenarios list')")
+    p.add_argument("--scenario", required=True,
+                   help="scenario id (see 'optisight scenarios list') or scenario file")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument(
         "--grounder",
@@ -93,14 +94,14 @@ def perceive(
     from optisight.perception.base import DOOR_PROMPTS, OBSTACLE_PROMPTS, make_grounder
     from optisight.perception.localization import localize_door
     from optisight.planning import WaypointPlanner
-    from optisight.scenarios.suites import get_scenario
+    from optisight.scenarios.loading import resolve_scenario
     from optisight.sim.base import SimConfig
     from optisight.sim.registry import make_simulator
     from optisight.types import Action
 
     if width < 16 or height < 16:
         raise ConfigError(f"--width/--height must be at least 16, got {width}x{height}")
-    scenario = get_scenario(scenario_id)
+    scenario = resolve_scenario(scenario_id)
     grounder = make_grounder(grounder_name)
     sim_config = SimConfig(width=width, height=height)
     sim = make_simulator("mujoco", scenario, sim_config)
@@ -137,12 +138,12 @@ def perceive(
         obstacle_map,
         chosen,
         waypoints,
-        f"{scenario_id} seed {seed} - {grounder_name}",
+        f"{scenario.id} seed {seed} - {grounder_name}",
     )
 
     centre, _, _ = scenario.scene(seed).exit_threshold()
     result: dict[str, Any] = {
-        "scenario": scenario_id,
+        "scenario": scenario.id,
         "seed": seed,
         "grounder": grounder_name,
         "oracle": bool(getattr(grounder, "is_oracle", False)),

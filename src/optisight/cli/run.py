@@ -4,8 +4,9 @@
                   [--vlm-url URL --vlm-model NAME] [--serve ...] --out DIR [--video]
 
 Writes ``trace.jsonl``, ``metrics.json`` (scenario id, seed, the full resolved config),
-``trajectory.png`` and, with ``--video``, ``episode.mp4``. ``--scenario`` also takes the path
-of a scenario file (external Habitat scenes, see docs/habitat.md).
+``trajectory.png``, ``scenario.json`` and, with ``--video``, ``episode.mp4``. ``--scenario``
+also takes the path of a scenario file (``optisight scenarios export``; external Habitat scenes,
+see docs/habitat.md).
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ def register(subparsers: Any) -> None:
     """Add the ``run`` command."""
     p = subparsers.add_parser("run", help="run one episode and record trace, metrics and plots")
     p.add_argument("--scenario", required=True, help="scenario id (or a scenario file path)")
+    p.add_argument("--allow-any-path", action="store_true",
+                   help="let a scenario file reference scenes outside its own folder tree")
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--video", action="store_true", help="also write episode.mp4")
@@ -50,16 +53,11 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_run)
 
 
-def load_scenario(ref: str) -> Any:
-    """A scenario by id, or from a scenario file when ``ref`` is an existing path."""
-    path = Path(ref)
-    if path.suffix in (".json", ".yaml", ".yml") and path.exists():
-        from optisight.sim.habitat.external import load_scenario_file
+def load_scenario(ref: str, allow_any_path: bool = False) -> Any:
+    """A scenario by id, or from a scenario file (see ``resolve_scenario``)."""
+    from optisight.scenarios.loading import resolve_scenario
 
-        return load_scenario_file(path)
-    from optisight.scenarios.suites import get_scenario
-
-    return get_scenario(ref)
+    return resolve_scenario(ref, allow_outside_root=allow_any_path)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -67,7 +65,7 @@ def _run(args: argparse.Namespace) -> int:
     from optisight.reports.episode import episode_artefacts
     from optisight.reports.video import VideoRecorder
 
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario(args.scenario, args.allow_any_path)
     cfg = run_config_from_args(args)
     video = VideoRecorder() if args.video else None
     progress = None if args.quiet else _Progress()

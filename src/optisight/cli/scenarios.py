@@ -1,7 +1,11 @@
-"""``optisight scenarios``: list the built-in scenarios and render what a scenario looks like.
+"""``optisight scenarios``: list, export, validate and render scenarios.
 
 * ``optisight scenarios list [--suite paper24] [--format table|json]``
-* ``optisight scenarios render ID [--seed N] --out DIR [--width W --height H]``
+* ``optisight scenarios export --suite paper24 --out DIR [--format json|yaml]`` (one file per
+  scenario, ``DIR/<id>.json``; running a file gives the records of running its id)
+* ``optisight scenarios validate FILE... [--allow-any-path]`` (each problem with its field path;
+  exit 1 if any file is invalid)
+* ``optisight scenarios render ID|FILE [--seed N] --out DIR [--width W --height H]``
 * ``optisight scenarios render --suite paper24 --out DIR`` (one sub-folder per scenario)
 
 ``render`` writes ``topdown.png`` (walls, openings, objects, start pose, success region),
@@ -22,15 +26,17 @@ from typing import Any
 import numpy as np
 
 from optisight.errors import ConfigError
+from optisight.scenarios.loading import export_scenarios, resolve_scenario, scenario_problems
 from optisight.scenarios.scenario import Category, Scenario
-from optisight.scenarios.suites import SUITES, get_scenario, get_suite
+from optisight.scenarios.suites import SUITES, get_suite
 
 log = logging.getLogger(__name__)
 
 
 def register(subparsers: Any) -> None:
-    """Add the ``scenarios`` command and its ``list`` / ``render`` actions."""
-    p = subparsers.add_parser("scenarios", help="list or render the built-in scenarios")
+    """Add the ``scenarios`` command and its ``list`` / ``export`` / ``validate`` / ``render``
+    actions."""
+    p = subparsers.add_parser("scenarios", help="list, export, validate or render scenarios")
     sub = p.add_subparsers(dest="action", metavar="ACTION")
     sub.required = True
 
@@ -39,8 +45,23 @@ def register(subparsers: Any) -> None:
     lp.add_argument("--format", choices=("table", "json"), default="table")
     lp.set_defaults(func=_list)
 
+    ep = sub.add_parser("export", help="write every scenario of a suite as a scenario file")
+    ep.add_argument("--suite", default="paper24", help=f"one of: {', '.join(SUITES)}")
+    ep.add_argument("--out", required=True, type=Path, help="output folder")
+    ep.add_argument("--format", choices=("json", "yaml"), default="json", help="file format")
+    ep.set_defaults(func=_export)
+
+    vp = sub.add_parser("validate", help="check scenario files; print each problem")
+    vp.add_argument("files", nargs="+", type=Path, metavar="FILE", help="scenario files")
+    vp.add_argument("--allow-any-path", action="store_true",
+                    help="let files reference scenes outside their own folder tree")
+    vp.set_defaults(func=_validate)
+
     rp = sub.add_parser("render", help="render a scenario's top-down map and first observation")
-    rp.add_argument("scenario_id", nargs="?", help="a scenario id (or use --suite)")
+    rp.add_argument("scenario_id", nargs="?", metavar="SCENARIO",
+                    help="a scenario id or scenario file (or use --suite)")
+    rp.add_argument("--allow-any-path", action="store_true",
+                    help="let a scenario file reference scenes outside its own folder tree")
     rp.add_argument("--suite", help="render every scenario of this suite instead")
     rp.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     rp.add_argument("--out", required=True, type=Path, help="output folder")
@@ -67,6 +88,28 @@ def _list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    for path in export_scenarios(get_suite(args.suite), args.out, args.format):
+        print(path)
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    """Print ``FILE: field.path: message`` per problem; 1 if any file is invalid."""
+    invalid = 0
+    for path in args.files:
+        problems = scenario_problems(path, allow_outside_root=args.allow_any_path)
+        for problem in problems:
+            print(f"{path}: {problem}")
+        if problems:
+            invalid += 1
+        else:
+            print(f"{path}: ok")
+    if invalid:
+        print(f"{invalid} of {len(args.files)} scenario files are invalid", file=sys.stderr)
+    return 1 if invalid else 0
+
+
 def _row(s: Scenario) -> dict[str, Any]:
     row = s.summary()
     x0, y0, x1, y1 = _room_bounds(s)
@@ -82,7 +125,9 @@ def _room_bounds(s: Scenario) -> tuple[float, float, float, float]:
 
 def _render(args: argparse.Namespace) -> int:
     if (args.scenario_id is None) == (args.suite is None):
-        raise ConfigError("give either a scenario ID or --suite NAME to 'scenarios render'")
+        raise ConfigError(
+            "give either a scenario ID or FILE, or --suite NAME to 'scenarios render'"
+        )
     if args.width < 16 or args.height < 16:
         raise ConfigError(f"--width/--height must be at least 16, got {args.width}x{args.height}")
     if args.suite is not None:
@@ -91,8 +136,9 @@ def _render(args: argparse.Namespace) -> int:
                                   with_sim=not args.no_sim)
             print(out)
         return 0
-    out = render_scenario(get_scenario(args.scenario_id), args.seed, args.out, args.width,
-                          args.height, with_sim=not args.no_sim)
+    scenario = resolve_scenario(args.scenario_id, allow_outside_root=args.allow_any_path)
+    out = render_scenario(scenario, args.seed, args.out, args.width, args.height,
+                          with_sim=not args.no_sim)
     print(out)
     return 0
 

@@ -28,10 +28,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import ConfigDict
+from pydantic import ConfigDict, Field
 from pydantic.dataclasses import dataclass
 
 from optisight.errors import SceneSpecError
@@ -191,7 +191,7 @@ class RoomPlan:
     """
 
     name: str
-    polygon: tuple[Vec2, ...]
+    polygon: Annotated[tuple[Vec2, ...], Field(min_length=3)]
     exit: ExitPlan
     features: tuple[WallFeature, ...] = ()
     furniture: tuple[Furniture, ...] = ()

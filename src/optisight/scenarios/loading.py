@@ -241,11 +241,23 @@ def load_scenario_file(
 
 
 def scenario_problems(path: str | Path, allow_outside_root: bool = False) -> list[str]:
-    """Every problem of a scenario file as ``field.path: message`` (empty when it is valid)."""
+    """Every problem of a scenario file as ``field.path: message`` (empty when it is valid).
+
+    Beyond the fields, a plan must build a valid scene for the first seed and the nominal start
+    must lie in its start room.
+    """
     try:
-        load_scenario_file(path, allow_outside_root=allow_outside_root)
+        scenario = load_scenario_file(path, allow_outside_root=allow_outside_root)
     except ScenarioFileError as exc:
         return list(exc.problems)
+    if scenario.external is not None:
+        return []
+    try:
+        spec = scenario.scene(scenario.seeds[0])
+    except SceneSpecError as exc:
+        return [f"scene.plan: {' '.join(str(exc).split())}"]
+    if not spec.start_room.contains(scenario.start.xy):
+        return [f"start: ({scenario.start.x_m}, {scenario.start.y_m}) is outside the start room"]
     return []
 
 

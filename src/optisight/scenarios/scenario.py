@@ -230,7 +230,16 @@ def plan_scenario(
 
 @lru_cache(maxsize=256)
 def _plan_scene_cached(plan: RoomPlan, scenario_id: str, seed: int) -> SceneSpec:
-    return build_scene(plan, episode_rng(scenario_id, seed, "scene"))
+    try:
+        return build_scene(plan, episode_rng(scenario_id, seed, "scene"))
+    except SceneSpecError:
+        raise
+    except ValueError as exc:  # a part of the scene did not validate (pydantic)
+        detail = " ".join(str(exc).split("\n")[:3])
+        raise SceneSpecError(
+            f"scenario {scenario_id!r}: plan {plan.name!r} does not make a valid scene "
+            f"(seed {seed}): {detail}"
+        ) from None
 
 
 def _wrap(angle_rad: float) -> float:
