@@ -11,7 +11,13 @@ from optisight.evaluation.aggregate import summarize
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.runner import EpisodeHooks, run_episode
 from optisight.evaluation.suite_runner import RESULTS_FILE
-from optisight.reports.episode import STATE_COLORS, episode_artefacts
+from optisight.evaluation.trace import read_trace
+from optisight.reports.episode import (
+    STATE_COLORS,
+    episode_artefacts,
+    episode_scenario,
+    save_trajectory,
+)
 from optisight.reports.figures import write_figures
 from optisight.reports.report import write_report
 from optisight.scenarios.suites import get_scenario
@@ -70,3 +76,48 @@ def test_report_numbers_equal_the_aggregate(tmp_path, record_factory):
     assert "Compared with the paper (by category and overall only)" in md
     tex = (tmp_path / "report.tex").read_text()
     assert tex.count(r"\begin{table*}") == 3 and r"\toprule" in tex
+
+
+def _oracle_episode(tmp_path):
+    out = tmp_path / "episode"
+    rec = run_episode(get_scenario("smoke-turn-around-v1"), 0, RunConfig(agent="oracle-path"),
+                      out, EpisodeHooks(on_end=episode_artefacts))
+    return rec, read_trace(out / "trace.jsonl"), out
+
+
+def test_an_old_record_is_drawn_with_the_scene_saved_beside_it(tmp_path):
+    rec, events, out = _oracle_episode(tmp_path)
+    saved = episode_scenario(rec, out)
+    assert saved == get_scenario("smoke-turn-around-v1")
+    # the scenario changed after the record was written: the record keeps its own scene
+    doc = json.loads((out / "scenario.json").read_text())
+    doc["scene"]["plan"]["furniture"] = [{"kind": "wardrobe", "position": [0.8, 2.2]}]
+    (out / "scenario.json").write_text(json.dumps(doc))
+    drawn = episode_scenario(rec, out)
+    assert [o.kind for o in drawn.scene(rec.seed).objects] == ["wardrobe"]
+    before = _rgb(out / "trajectory.png")
+    save_trajectory(out / "trajectory.png", rec, events)
+    after = _rgb(out / "trajectory.png")
+    assert before.shape != after.shape or np.any(before != after)
+    (out / "scenario.json").unlink()  # a record from before scenarios were saved
+    assert episode_scenario(rec, out) == get_scenario("smoke-turn-around-v1")
+
+
+def test_an_external_scenario_gets_a_trajectory_from_its_success_region(tmp_path):
+    """A Habitat-reference scenario has no spec: the plot shows its region and the path."""
+    rec, events, out = _oracle_episode(tmp_path)
+    corridor = get_scenario("smoke-turn-around-v1").scene(0).rooms[1].polygon
+    (out / "data").mkdir()
+    (out / "data" / "flat.glb").write_bytes(b"glTF")
+    doc = {
+        "format_version": 1, "id": rec.scenario_id, "category": rec.category, "title": "t",
+        "start": {"x_m": 1.5, "y_m": 1.6, "yaw_deg": 90.0},
+        "success": {"kind": "region", "polygon": [list(p) for p in corridor]},
+        "scene": {"kind": "habitat", "scene": "data/flat.glb"},
+    }
+    (out / "scenario.json").write_text(json.dumps(doc))
+    assert episode_scenario(rec, out).external is not None
+    assert episode_artefacts(rec, events, out) == {"trajectory": "trajectory.png"}
+    img = _rgb(out / "trajectory.png")
+    assert _has_colour(img, STATE_COLORS["navigate"])  # the path
+    assert _has_colour(img, "#cae7ca", tol=6)  # the success region: 25 % green on white
