@@ -10,6 +10,7 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from optisight.geometry.camera import bearing_in_base
+from optisight.scenarios.file_format import InlineScene
 from optisight.scenarios.scenario import Category, Scenario
 from optisight.scenarios.spec import SceneSpec, scene_from_dict
 from optisight.sim.base import SimConfig
@@ -119,7 +120,7 @@ SCENARIO = Scenario(
     id="integration-room-v1",
     category=Category.SINGLE_OBSTACLE,
     title="integration room",
-    build=_scene,
+    scene_source=InlineScene(spec=_scene(np.random.default_rng(0))),
     start=Pose(1.0, 2.0, 0.0),
     start_jitter_m=0.15,
     start_jitter_deg=10.0,

@@ -24,6 +24,7 @@ from optisight.perception.sim_semantic import (
     SimSemanticGrounder,
     opening_visibility,
 )
+from optisight.scenarios.file_format import InlineScene
 from optisight.scenarios.scenario import Category, Scenario
 from optisight.scenarios.spec import scene_from_dict
 from optisight.sim.base import SimConfig
@@ -124,7 +125,7 @@ def _observe_views(feature: str, views: list[tuple[Pose, float]]) -> list[Observ
         id=f"test-tiny-{feature.replace('_', '-')}-v1",
         category=Category.SEMANTIC_DISAMBIGUATION,
         title=feature,
-        build=lambda rng: spec,
+        scene_source=InlineScene(spec=spec),
         start=START,
     )
     out = []

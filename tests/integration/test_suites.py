@@ -78,10 +78,11 @@ def test_every_seed_is_collision_free_and_solvable_only_through_the_exit(scenari
 
 
 def test_scenes_are_reproducible_from_id_and_seed() -> None:
+    from optisight.scenarios.generators import build_scene
     from optisight.scenarios.scenario import episode_rng
 
     s = get_scenario("exit-two-obstacles-01-v1")
-    fresh = s.build(episode_rng(s.id, 4, "scene"))  # bypasses the scene cache
+    fresh = build_scene(s.scene_source.plan, episode_rng(s.id, 4, "scene"))  # no scene cache
     assert fresh == s.scene(4)
     positions = {s.scene(seed).objects[0].position for seed in s.seeds}
     assert len(positions) == len(s.seeds)  # the furniture jitter differs per seed

@@ -9,6 +9,7 @@ from typing import Any
 
 import pytest
 
+from optisight.scenarios.file_format import InlineScene
 from optisight.scenarios.scenario import Category, Scenario
 from optisight.scenarios.spec import SceneSpec, scene_from_dict
 from optisight.types import Pose
@@ -193,7 +194,7 @@ def scenario_of(spec: SceneSpec, start: Pose = START) -> Scenario:
         id=f"habitat-unit-{digest:08x}-v1",
         category=Category.SINGLE_OBSTACLE,
         title="habitat unit room",
-        build=lambda rng: spec,
+        scene_source=InlineScene(spec=spec),
         start=start,
         start_jitter_m=0.0,
         start_jitter_deg=0.0,

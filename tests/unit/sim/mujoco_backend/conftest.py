@@ -12,6 +12,7 @@ import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from optisight.scenarios.file_format import InlineScene
 from optisight.scenarios.scenario import Category, Scenario
 from optisight.scenarios.spec import SceneSpec, scene_from_dict
 from optisight.sim.base import SimConfig
@@ -70,15 +71,14 @@ def room_dict(
 def scenario_of(spec: SceneSpec, start: Pose = DEFAULT_POSE) -> Scenario:
     """A scenario whose scene is ``spec`` for every seed.
 
-    ``Scenario.scene`` caches by scenario value (id, start, ...), not by ``build``, so every
-    distinct spec gets its own id.
+    Every distinct spec gets its own id (ids name scenes in caches and records).
     """
     digest = zlib.crc32(json.dumps(spec.to_dict(), sort_keys=True).encode())
     return Scenario(
         id=f"unit-room-{digest:08x}-v1",
         category=Category.SINGLE_OBSTACLE,
         title="unit room",
-        build=lambda rng: spec,
+        scene_source=InlineScene(spec=spec),
         start=start,
         start_jitter_m=0.0,
         start_jitter_deg=0.0,

@@ -54,6 +54,7 @@ def test_no_gl_context_raises_renderer_error_with_setup_advice() -> None:
     code = (
         "from optisight.scenarios.spec import scene_from_dict\n"
         "from optisight.scenarios.scenario import Scenario, Category\n"
+        "from optisight.scenarios.file_format import InlineScene\n"
         "from optisight.sim.mujoco import MujocoSimulator\n"
         "from optisight.sim.base import SimConfig\n"
         "from optisight.types import Pose\n"
@@ -63,7 +64,7 @@ def test_no_gl_context_raises_renderer_error_with_setup_advice() -> None:
         "'start': [0, 0], 'end': [3, 0], 'openings': [{'name': 'd', 'kind': 'doorway', "
         "'center_m': 1.5, 'width_m': 0.9, 'height_m': 2.0, 'is_exit': True}]}]})\n"
         "sc = Scenario(id='gl-test-v1', category=Category.SINGLE_OBSTACLE, title='t', "
-        "build=lambda rng: spec, start=Pose(1.5, 1.5, 0.0))\n"
+        "scene_source=InlineScene(spec=spec), start=Pose(1.5, 1.5, 0.0))\n"
         "try:\n"
         "    MujocoSimulator(sc, SimConfig(width=32, height=32)).reset(seed=0, "
         "options={'start_pose': Pose(1.5, 1.5, 0.0)})\n"
