@@ -48,8 +48,9 @@ def read_episodes(path: Path) -> dict[Key, Episode]:
         if m is None:
             out[key] = Episode("error", None, None)
         else:
-            out[key] = Episode(str(m["outcome"]), int(m["total_steps"]),
-                               float(m["total_distance_m"]))
+            out[key] = Episode(
+                str(m["outcome"]), int(m["total_steps"]), float(m["total_distance_m"])
+            )
     return out
 
 
@@ -69,8 +70,14 @@ def compare(a: dict[Key, Episode], b: dict[Key, Episode], tol_m: float = 1e-6) -
         if _same(a[key], b[key], tol_m):
             identical += 1
         else:
-            diffs.append({"scenario_id": key[0], "seed": key[1], "a": a[key].to_dict(),
-                          "b": b[key].to_dict()})
+            diffs.append(
+                {
+                    "scenario_id": key[0],
+                    "seed": key[1],
+                    "a": a[key].to_dict(),
+                    "b": b[key].to_dict(),
+                }
+            )
     only = {"a": sorted(set(a) - set(b)), "b": sorted(set(b) - set(a))}
     return {
         "identical": identical,
@@ -88,8 +95,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("a", type=Path, help="first results.jsonl")
     p.add_argument("b", type=Path, help="second results.jsonl")
-    p.add_argument("--tolerance-m", type=float, default=1e-6,
-                   help="largest total-distance difference that counts as equal (m)")
+    p.add_argument(
+        "--tolerance-m",
+        type=float,
+        default=1e-6,
+        help="largest total-distance difference that counts as equal (m)",
+    )
     args = p.parse_args(argv)
     try:
         result = compare(read_episodes(args.a), read_episodes(args.b), args.tolerance_m)

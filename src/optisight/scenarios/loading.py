@@ -36,8 +36,10 @@ SCENE_SUFFIXES = (".glb", ".gltf", ".ply", ".obj", ".json", ".navmesh", ".house"
 """Suffixes that make a Habitat ``scene`` value a file rather than a dataset scene handle."""
 
 _UNION_FIELDS = ("scene", "success")
-_LEGACY_NAMES: dict[tuple[str, ...], str] = {("scene",): "habitat", ("success", "polygon"):
-                                              "exit_region"}
+_LEGACY_NAMES: dict[tuple[str, ...], str] = {
+    ("scene",): "habitat",
+    ("success", "polygon"): "exit_region",
+}
 
 
 class ScenarioFileError(SceneSpecError):
@@ -64,8 +66,9 @@ def read_document(path: Path) -> Any:
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise ScenarioFileError(what, [f"(file): cannot read scenario file: {exc.strerror}"]) \
-            from None
+        raise ScenarioFileError(
+            what, [f"(file): cannot read scenario file: {exc.strerror}"]
+        ) from None
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -108,7 +111,7 @@ def _field_path(loc: tuple[Any, ...], legacy: bool) -> str:
     if legacy:
         for prefix, name in sorted(_LEGACY_NAMES.items(), key=lambda kv: -len(kv[0])):
             if tuple(parts[: len(prefix)]) == prefix:
-                parts = [name, *parts[len(prefix):]]
+                parts = [name, *parts[len(prefix) :]]
                 break
     return ".".join(parts) or "(top level)"
 
@@ -148,9 +151,13 @@ def resolve_habitat_paths(
     problems: list[str] = []
     dataset = navmesh = None
     if scene.scene_dataset_config:
-        dataset, err = _resolve_path(base, scene.scene_dataset_config,
-                                     f"{prefix}.scene_dataset_config", "scene dataset config",
-                                     root)
+        dataset, err = _resolve_path(
+            base,
+            scene.scene_dataset_config,
+            f"{prefix}.scene_dataset_config",
+            "scene dataset config",
+            root,
+        )
         problems += [err] if err else []
     if scene.navmesh:
         navmesh, err = _resolve_path(base, scene.navmesh, f"{prefix}.navmesh", "navmesh", root)
@@ -165,11 +172,13 @@ def resolve_habitat_paths(
             err += "; a dataset scene handle needs scene_dataset_config"
         problems += [err] if err else []
         scene_value = str(path) if path else scene.scene
-    resolved = scene.model_copy(update={
-        "scene": scene_value,
-        "scene_dataset_config": str(dataset) if dataset else scene.scene_dataset_config,
-        "navmesh": str(navmesh) if navmesh else scene.navmesh,
-    })
+    resolved = scene.model_copy(
+        update={
+            "scene": scene_value,
+            "scene_dataset_config": str(dataset) if dataset else scene.scene_dataset_config,
+            "navmesh": str(navmesh) if navmesh else scene.navmesh,
+        }
+    )
     return resolved, problems
 
 
@@ -202,8 +211,10 @@ def scenario_from_dict(
     except ValidationError as exc:
         problems = validation_problems(exc, legacy)
         if isinstance(data, dict) and "format_version" not in data and not legacy:
-            problems.append(f"format_version: add 'format_version: {FORMAT_VERSION}' (this "
-                            "file predates the versioned format or is not a scenario file)")
+            problems.append(
+                f"format_version: add 'format_version: {FORMAT_VERSION}' (this "
+                "file predates the versioned format or is not a scenario file)"
+            )
         raise ScenarioFileError(what, problems) from None
     if check_paths and isinstance(model.scene, HabitatScene):
         base = Path(base_dir)
@@ -232,7 +243,11 @@ def load_scenario_file(
     p = Path(path)
     data = read_document(p)
     scenario = scenario_from_dict(
-        data, p.parent, f"scenario file {p}", root=root, allow_outside_root=allow_outside_root,
+        data,
+        p.parent,
+        f"scenario file {p}",
+        root=root,
+        allow_outside_root=allow_outside_root,
         check_paths=check_paths,
     )
     from dataclasses import replace
@@ -305,8 +320,9 @@ def load_scenario_dir(folder: str | Path, *, allow_outside_root: bool = False) -
     seen: dict[str, Path] = {}
     for p, s in zip(files, scenarios, strict=True):
         if s.id in seen:
-            raise ScenarioFileError(f"scenario folder {d}",
-                                    [f"id: {s.id!r} is in both {seen[s.id].name} and {p.name}"])
+            raise ScenarioFileError(
+                f"scenario folder {d}", [f"id: {s.id!r} is in both {seen[s.id].name} and {p.name}"]
+            )
         seen[s.id] = p
     return scenarios
 

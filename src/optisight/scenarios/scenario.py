@@ -223,7 +223,11 @@ def plan_scenario(
 ) -> Scenario:
     """A scenario whose scene is built per seed from ``plan`` (what the built-in suites use)."""
     return Scenario(
-        id=sid, category=category, title=title, scene_source=PlanScene(plan=plan), start=start,
+        id=sid,
+        category=category,
+        title=title,
+        scene_source=PlanScene(plan=plan),
+        start=start,
         **kwargs,
     )
 

@@ -43,8 +43,18 @@ def test_export_then_validate(tmp_path: Path, capsys: pytest.CaptureFixture[str]
 def test_running_an_exported_file_equals_running_the_id(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    main(["scenarios", "export", "--suite", "smoke", "--out", str(tmp_path / "files"),
-          "--format", "yaml"])
+    main(
+        [
+            "scenarios",
+            "export",
+            "--suite",
+            "smoke",
+            "--out",
+            str(tmp_path / "files"),
+            "--format",
+            "yaml",
+        ]
+    )
     file = tmp_path / "files" / f"{SID}.yaml"
     by_id, by_file = tmp_path / "id", tmp_path / "file"
     for ref, out in ((SID, by_id), (str(file), by_file)):
@@ -67,8 +77,23 @@ def test_eval_runs_a_scenario_folder_as_a_suite(
         if f.stem != SID:
             f.unlink()
     out = tmp_path / "eval"
-    rc = main(["eval", "--scenario-dir", str(folder), "--runs", "1", "--out", str(out),
-               "--workers", "1", "--no-progress", "--agent", "oracle-path", *SMALL])
+    rc = main(
+        [
+            "eval",
+            "--scenario-dir",
+            str(folder),
+            "--runs",
+            "1",
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--no-progress",
+            "--agent",
+            "oracle-path",
+            *SMALL,
+        ]
+    )
     assert rc == 0, capsys.readouterr()
     (line,) = (out / "results.jsonl").read_text().splitlines()
     record = json.loads(line)
@@ -79,16 +104,17 @@ def test_eval_runs_a_scenario_folder_as_a_suite(
     assert load_scenario_file(episode / "scenario.json") == get_scenario(SID)
     with pytest.raises(SystemExit):
         main(["eval", "--scenario-dir"])
-    assert main(["eval", "--scenario-dir", str(folder), "--scenario", SID, "--out",
-                 str(out)]) == 2
+    assert main(["eval", "--scenario-dir", str(folder), "--scenario", SID, "--out", str(out)]) == 2
     assert "not both" in capsys.readouterr().err
 
 
 def test_render_takes_a_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     main(["scenarios", "export", "--suite", "smoke", "--out", str(tmp_path)])
     out = tmp_path / "render"
-    assert main(["scenarios", "render", str(tmp_path / f"{SID}.json"), "--no-sim", "--out",
-                 str(out)]) == 0
+    assert (
+        main(["scenarios", "render", str(tmp_path / f"{SID}.json"), "--no-sim", "--out", str(out)])
+        == 0
+    )
     assert (out / "topdown.png").stat().st_size > 0
     assert json.loads((out / "scenario.json").read_text())["scenario_id"] == SID
     assert main(["scenarios", "render", str(tmp_path / "missing.json"), "--out", str(out)]) == 2

@@ -16,8 +16,13 @@ def _write(path: Path, records) -> Path:
 
 
 def _compare(a: Path, b: Path, *extra: str) -> tuple[int, dict]:
-    proc = subprocess.run([sys.executable, str(SCRIPT), str(a), str(b), *extra],
-                          capture_output=True, text=True, timeout=60, check=False)
+    proc = subprocess.run(
+        [sys.executable, str(SCRIPT), str(a), str(b), *extra],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     return proc.returncode, json.loads(proc.stdout)
 
 
@@ -32,20 +37,26 @@ def test_identical_files_exit_0(tmp_path, record_factory):
 
 def test_each_kind_of_difference_is_listed(tmp_path, record_factory):
     sid = "smoke-turn-around-v1"
-    a = _write(tmp_path / "a.jsonl", [
-        record_factory(sid, 0, total_distance_m=2.0),
-        record_factory(sid, 1, total_steps=40),
-        record_factory(sid, 2, total_distance_m=3.0),
-        record_factory(sid, 3),
-        record_factory(sid, 4),
-    ])
-    b = _write(tmp_path / "b.jsonl", [
-        record_factory(sid, 0, total_distance_m=2.0 + 5e-7),  # within 1e-6 m
-        record_factory(sid, 1, total_steps=41),
-        record_factory(sid, 2, total_distance_m=3.0 + 2e-6),
-        record_factory(sid, 3, crashed=True),
-        record_factory(sid, 5),
-    ])
+    a = _write(
+        tmp_path / "a.jsonl",
+        [
+            record_factory(sid, 0, total_distance_m=2.0),
+            record_factory(sid, 1, total_steps=40),
+            record_factory(sid, 2, total_distance_m=3.0),
+            record_factory(sid, 3),
+            record_factory(sid, 4),
+        ],
+    )
+    b = _write(
+        tmp_path / "b.jsonl",
+        [
+            record_factory(sid, 0, total_distance_m=2.0 + 5e-7),  # within 1e-6 m
+            record_factory(sid, 1, total_steps=41),
+            record_factory(sid, 2, total_distance_m=3.0 + 2e-6),
+            record_factory(sid, 3, crashed=True),
+            record_factory(sid, 5),
+        ],
+    )
     rc, out = _compare(a, b)
     assert rc == 1 and out["same"] is False
     assert out["identical"] == 1 and out["different"] == 3
