@@ -277,8 +277,12 @@ def scenario_problems(path: str | Path, allow_outside_root: bool = False) -> lis
 
 
 def looks_like_file(ref: str) -> bool:
-    """True when ``ref`` names a scenario file rather than an id."""
-    return Path(ref).suffix in SUFFIXES or "/" in ref or Path(ref).is_file()
+    """True when ``ref`` names a scenario file (a known suffix or a folder part), not an id.
+
+    >>> looks_like_file("smoke-turn-around-v1"), looks_like_file("scenarios/turn.yaml")
+    (False, True)
+    """
+    return Path(ref).suffix in SUFFIXES or "/" in ref or "\\" in ref
 
 
 def resolve_scenario(ref: str | Path, *, allow_outside_root: bool = False) -> Scenario:
