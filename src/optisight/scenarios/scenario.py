@@ -39,7 +39,14 @@ from optisight.scenarios.generators import RoomPlan, build_scene
 from optisight.scenarios.spec import SceneSpec, point_in_polygon
 from optisight.types import Pose
 
-__all__ = ["SCENARIO_ID_RE", "Category", "Scenario", "episode_rng", "scenario_from_file"]
+__all__ = [
+    "SCENARIO_ID_RE",
+    "Category",
+    "Scenario",
+    "episode_rng",
+    "plan_scenario",
+    "scenario_from_file",
+]
 
 
 def episode_rng(scenario_id: str, seed: int, stream: str) -> np.random.Generator:
