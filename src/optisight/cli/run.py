@@ -4,8 +4,9 @@
                   [--vlm-url URL --vlm-model NAME] [--serve ...] --out DIR [--video]
 
 Writes ``trace.jsonl``, ``metrics.json`` (scenario id, seed, the full resolved config),
-``trajectory.png`` and, with ``--video``, ``episode.mp4``. ``--scenario`` also takes the path
-of a scenario file (external Habitat scenes, see docs/habitat.md).
+``trajectory.png``, ``scenario.json`` and, with ``--video``, ``episode.mp4``. ``--scenario``
+also takes the path of a scenario file (``optisight scenarios export``; external Habitat scenes,
+see docs/habitat.md).
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--scenario", default=None,
                    help="scenario id (or a scenario file path); with --config DIR/metrics.json "
                         "the recorded one")
+    p.add_argument("--allow-any-path", action="store_true",
+                   help="let a scenario file reference scenes outside its own folder tree")
     p.add_argument("--seed", type=int, default=None,
                    help="run seed (default 0; with --config DIR/metrics.json the recorded one)")
     p.add_argument("--out", type=Path, default=None, help="output folder (required to run)")
@@ -61,16 +64,11 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=_run)
 
 
-def load_scenario(ref: str) -> Any:
-    """A scenario by id, or from a scenario file when ``ref`` is an existing path."""
-    path = Path(ref)
-    if path.suffix in (".json", ".yaml", ".yml") and path.exists():
-        from optisight.sim.habitat.external import load_scenario_file
+def load_scenario(ref: str, allow_any_path: bool = False) -> Any:
+    """A scenario by id, or from a scenario file (see ``resolve_scenario``)."""
+    from optisight.scenarios.loading import resolve_scenario
 
-        return load_scenario_file(path)
-    from optisight.scenarios.suites import get_scenario
-
-    return get_scenario(ref)
+    return resolve_scenario(ref, allow_outside_root=allow_any_path)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -86,7 +84,7 @@ def _run(args: argparse.Namespace) -> int:
     seed = args.seed if args.seed is not None else int(resolved.recorded.get("seed", 0))
     if scenario_ref is None or args.out is None:
         raise ConfigError("run needs --scenario ID (or --config DIR/metrics.json) and --out DIR")
-    scenario = load_scenario(scenario_ref)
+    scenario = load_scenario(scenario_ref, args.allow_any_path)
     video = VideoRecorder() if args.video else None
     progress = None if args.no_progress else _Progress()
 
