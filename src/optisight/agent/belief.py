@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from optisight.agent.base import State
+from optisight.perception.door_target import DoorTarget
+from optisight.planning import Plan
+from optisight.reasoning.async_reasoner import Ticket
 from optisight.types import Action, Pose
 
 
@@ -23,65 +25,81 @@ class Belief:
         plan: The active plan (waypoints in the world frame), or ``None``.
         pending: Primitive actions queued by a state (a sweep, a back-off).
         last_actions: The last few executed actions (context for the reasoner).
-        turned_deg: Rotation accumulated in Search since the target was last seen.
+        turned_deg: Rotation accumulated in Search since the target was last seen, degrees.
         sweep_turns_left: Rotations left in the current Search sweep.
         explore_legs: Exploration legs done.
         find_targets: Door targets gathered by the current Find passes.
         find_pass: The current Find pass index.
-        find_misses: Passes of the current Find visit that localized nothing.
         find_failures: Find visits in a row that ended without a target.
+        find_fail_xy: Where (world, metres) the last Find visit failed, or ``None``.
         steps_since_scan: Control steps in Navigate since the last Scan.
+        blocked_rescans: Re-scans in a row caused by an obstacle on the path.
         recoveries: Times Recover was entered.
         recover_reason: Why Recover was entered.
-        recover_stage: Escalation stage inside the current Recover visit.
         margin_scale: Factor applied to the safety margin after repeated planning failures.
         blocked_routes: Signatures of routes that ended in a collision.
-        visited: Grid cells (0.5 m) visited, for exploration.
-        asked_views: Poses ``(x, y, yaw)`` at which the reasoner judged the view in Search.
-        reasoner_ticket: An in-flight asynchronous reasoner request.
-        notes: Free-form counters for the trace.
+        visited: Grid cells visited (see ``AgentConfig.visit_cell_m``), for exploration.
+        asked_views: Poses ``(x_m, y_m, yaw_rad)`` at which the reasoner judged the view.
+        ask_on_arrival: Search asks the reasoner about its first new view (set when Recover
+            gives the target up).
+        reasoner_ticket: An in-flight asynchronous reasoner request, or ``None``.
+        request_yaw_rad: Heading of the observation of the last reasoner request.
+        request_step: Observation step of the last reasoner request.
+        last_reasoning: The reasoner's last sentence (drawn on the frame).
+        plan_checkable: The active plan passed the clearance check on the map it was made on,
+            so it is revalidated when the map changes.
+        plan_map_version: The map version the plan was last revalidated on.
     """
 
     state: State = State.SEARCH
-    door: Any = None
-    plan: Any = None
+    door: DoorTarget | None = None
+    plan: Plan | None = None
     pending: deque[tuple[Action, str]] = field(default_factory=deque)
     last_actions: deque[str] = field(default_factory=lambda: deque(maxlen=5))
     turned_deg: float = 0.0
     sweep_turns_left: int = 0
     explore_legs: int = 0
-    find_targets: list[Any] = field(default_factory=list)
+    find_targets: list[DoorTarget] = field(default_factory=list)
     find_pass: int = 0
-    find_misses: int = 0
     find_failures: int = 0
+    find_fail_xy: np.ndarray | None = None
     steps_since_scan: int = 0
     blocked_rescans: int = 0
     recoveries: int = 0
     recover_reason: str = ""
-    recover_stage: int = 0
     margin_scale: float = 1.0
     blocked_routes: list[tuple[int, ...]] = field(default_factory=list)
     visited: dict[tuple[int, int], int] = field(default_factory=dict)
     asked_views: list[tuple[float, float, float]] = field(default_factory=list)
-    reasoner_ticket: Any = None
-    notes: dict[str, Any] = field(default_factory=dict)
+    ask_on_arrival: bool = False
+    reasoner_ticket: Ticket | None = None
+    request_yaw_rad: float | None = None
+    request_step: int | None = None
+    last_reasoning: str | None = None
+    plan_checkable: bool = False
+    plan_map_version: int | None = None
 
     def visit(self, pose: Pose, cell_m: float = 0.5) -> None:
-        """Count a visit of the pose's cell."""
+        """Count a visit of the pose's cell (``cell_m`` metres square)."""
         key = (math.floor(pose.x_m / cell_m), math.floor(pose.y_m / cell_m))
         self.visited[key] = self.visited.get(key, 0) + 1
 
     def visits_near(self, xy: np.ndarray, cell_m: float = 0.5) -> int:
-        """Visits of the cell containing ``xy``."""
+        """Visits of the cell (``cell_m`` metres square) containing ``xy``."""
         return self.visited.get((math.floor(xy[0] / cell_m), math.floor(xy[1] / cell_m)), 0)
 
+    def reset_find(self) -> None:
+        """Forget the passes of the current Find visit."""
+        self.find_targets, self.find_pass = [], 0
 
-def signed_distance_past(door: Any, xy: np.ndarray) -> float:
-    """How far ``xy`` lies past the door threshold along its normal (negative: before it)."""
+
+def signed_distance_past(door: DoorTarget, xy: np.ndarray) -> float:
+    """How far ``xy`` lies past the door threshold along its normal, metres (negative: before)."""
     return float(np.dot(np.asarray(xy, dtype=float) - door.center_xy, door.normal_xy))
 
 
 def route_signature(waypoints: np.ndarray, cell_m: float = 0.25) -> tuple[int, ...]:
-    """A coarse, hashable signature of a route, to recognise one that was already blocked."""
+    """A coarse, hashable signature of a route (waypoints quantized to ``cell_m`` metres), to
+    recognise one that was already blocked."""
     q = np.round(np.asarray(waypoints, dtype=float) / cell_m).astype(int)
     return tuple(int(v) for v in q.ravel())

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from optisight.errors import ConfigError
 from optisight.mapping import ObstacleMapConfig
 from optisight.planning import ControllerConfig, PlannerConfig
+
+log = logging.getLogger(__name__)
+
+REMOVED_FIELDS: frozenset[str] = frozenset({"door_lost_steps"})
+"""Fields older records may carry that no longer exist; :meth:`AgentConfig.from_dict` drops
+them (they changed no result)."""
 
 
 @dataclass(frozen=True)
@@ -17,6 +24,8 @@ class AgentConfig:
     Attributes:
         goal: The instruction's goal text given to the reasoner.
         max_actions: Action budget; the episode is truncated beyond it.
+        tilt_tolerance_rad: The camera counts as at a commanded tilt within this, radians.
+
         search_turn_deg: One rotation of the Search scan (paper: 10 deg).
         search_turns_per_sweep: Rotations per scan sweep (paper: 9, i.e. 90 deg).
         search_turn_interval_s: Pause between scan rotations (paper: 0.3 s); simulated time
@@ -28,24 +37,76 @@ class AgentConfig:
         search_candidate_check: Run the grounder on each sweep view and make it a decision
             point when it flags a door candidate the reasoner has not judged yet.
         search_candidate_score: Grounder score that counts as a candidate.
+        reasoner_turn_deg: Turn for a ``turn_left`` / ``turn_right`` reply, degrees.
+        turn_back_deg: Total turn for a ``turn_back`` reply, degrees ...
+        turn_back_turns: ... in this many equal rotations.
+        go_ahead_min_free_m: A ``go_ahead`` reply is followed only with more free map than
+            this ahead, metres (else Search sweeps).
+        free_ahead_max_m: How far ahead the free distance is measured for that, metres.
+        asked_view_radius_m: A view is not new when the reasoner judged one from within this
+            distance, metres ...
+        sweep_view_tol_deg: ... and this heading difference (end of a sweep), degrees;
+        candidate_view_tol_deg: ... and this heading difference (a grounder candidate), degrees.
+        find_failures_to_move_on: After this many failed Find visits in a row, candidates
+            within ``find_fail_radius_m`` of the last failure are ignored ...
+        find_fail_radius_m: ... radius of that region, metres.
+        visit_cell_m: Cell size of the visit counts used by exploration, metres.
+
         explore_after_deg: Rotation without a target after which Search explores (360).
         explore_step_m: Length of one exploration move.
         explore_moves_per_leg: Forward moves per exploration leg before scanning again.
         max_explore_legs: Exploration legs before the agent gives up (bounded search).
+        explore_headings: Headings scored (evenly spaced over a full turn).
+        explore_free_max_m: Free distance along a heading is capped at this, metres.
+        explore_probe_m: The visit count is read this far along a heading (at most the free
+            distance), metres.
+        explore_visit_penalty_m: Score penalty per visit of that cell, metres of free space.
+        explore_stop_short_m: An exploration leg stops this short of the free distance, metres.
+
         find_passes: Grounder passes in Find (paper: up to three), each from a new view.
         find_pan_deg: Pan between Find passes (alternating sides).
         find_min_passes: Passes that must agree for a target to be accepted.
+        find_off_centre_deg: A detection whose centre bearing exceeds this is turned to first,
+            degrees.
+        find_cut_turn_deg: Turn toward a detection cut by one image edge, degrees.
+        find_edge_px: A box within this of the image's first / last pixel column is cut by the
+            edge, pixels.
+        find_agree_m: Two successive targets agree when their centres are closer, metres.
+
         scan_tilt_deg: Camera tilt for Scan (paper: -40 deg).
+        approach_m: The route leads to this far before the threshold, then through it, metres.
+        near_axis_depth_m: Within this distance before the threshold ...
+        near_axis_jamb_m: ... and laterally within half the door width minus this (at least
+            ``near_axis_min_m``), the route goes straight to the threshold centre, metres.
+        near_axis_min_m: See ``near_axis_jamb_m``, metres.
+        route_beyond_goal_m: The route's last point lies this far beyond the goal, plus
+            ``success_buffer_m``, metres.
+        route_cell_m: Quantization of the route signature that recognises a blocked route,
+            metres.
+
         rescan_every_steps: Navigate returns to Scan after this many control steps (paper: 15).
-        goal_offset_m: The goal lies this far beyond the threshold (paper: 0.5 m).
+        push_on_m: With the waypoints exhausted but not yet past, drive on to this far beyond
+            the goal, metres.
+        max_blocked_rescans: Re-scans for an obstacle on the path before Recover.
+        path_check_before_m: The route is revalidated up to this far before the threshold
+            (the opening's jambs are expected near it), metres.
+        path_check_skip_m: The first part of the route near the robot is not revalidated,
+            metres.
+
+        goal_offset_m: The goal lies this far beyond the threshold (paper: 0.5 m); passed to
+            door localization and fusion.
         success_margin_m: The agent declares success once it believes it is this far past the
             threshold (the paper's 0.5 m, the same as the geometric success test) ...
         success_buffer_m: ... plus this buffer, so a few centimetres of localization error do
             not turn a believed success into a stop just short of the line.
-        door_lost_steps: Navigate steps without re-observing the target before Recover is
-            considered (informational; the target is kept in world coordinates).
-        recover_backoff_m: How far Recover backs off after a collision.
+
+        recover_backoff_m: How far Recover backs off after a collision ...
+        max_backoff_multiple: ... times the number of recoveries, up to this multiple.
         collision_mark_radius_m: Radius of the obstacle marked at a collision point.
+        collision_mark_offset_m: The mark lies this far beyond the robot's radius, metres.
+        margin_shrink: After an invalid path the safety margin is scaled by this ...
+        min_margin_scale: ... down to this factor.
+        keep_target_recoveries: Up to this many recoveries the target is kept and replanned.
         max_recoveries: Recover entries before the agent gives up (escalation ends there).
         reasoner_in_recover: Ask the reasoner to re-establish the objective in Recover.
         async_reasoning: Run reasoner requests in the background while scanning.
@@ -56,6 +117,8 @@ class AgentConfig:
 
     goal: str = "Get out of the room"
     max_actions: int = 500
+    tilt_tolerance_rad: float = 1e-6
+    # Search
     search_turn_deg: float = 10.0
     search_turns_per_sweep: int = 9
     search_turn_interval_s: float = 0.3
@@ -63,21 +126,61 @@ class AgentConfig:
     search_ask_every_sweep: bool = False
     search_candidate_check: bool = True
     search_candidate_score: float = 0.3
+    reasoner_turn_deg: float = 30.0
+    turn_back_deg: float = 180.0
+    turn_back_turns: int = 9
+    go_ahead_min_free_m: float = 0.6
+    free_ahead_max_m: float = 2.0
+    asked_view_radius_m: float = 0.4
+    sweep_view_tol_deg: float = 40.0
+    candidate_view_tol_deg: float = 15.0
+    find_failures_to_move_on: int = 2
+    find_fail_radius_m: float = 0.5
+    visit_cell_m: float = 0.5
+    # Exploration (inside Search)
     explore_after_deg: float = 360.0
     explore_step_m: float = 0.25
     explore_moves_per_leg: int = 4
     max_explore_legs: int = 10
+    explore_headings: int = 12
+    explore_free_max_m: float = 3.0
+    explore_probe_m: float = 1.5
+    explore_visit_penalty_m: float = 0.5
+    explore_stop_short_m: float = 0.6
+    # Find
     find_passes: int = 3
     find_pan_deg: float = 3.0
     find_min_passes: int = 1
+    find_off_centre_deg: float = 25.0
+    find_cut_turn_deg: float = 20.0
+    find_edge_px: float = 1.0
+    find_agree_m: float = 0.2
+    # Scan
     scan_tilt_deg: float = -40.0
+    approach_m: float = 0.6
+    near_axis_depth_m: float = 0.7
+    near_axis_jamb_m: float = 0.25
+    near_axis_min_m: float = 0.1
+    route_beyond_goal_m: float = 0.1
+    route_cell_m: float = 0.25
+    # Navigate
     rescan_every_steps: int = 15
+    push_on_m: float = 0.3
+    max_blocked_rescans: int = 2
+    path_check_before_m: float = 0.45
+    path_check_skip_m: float = 0.5
+    # Goal and success
     goal_offset_m: float = 0.5
     success_margin_m: float = 0.5
     success_buffer_m: float = 0.15
-    door_lost_steps: int = 30
+    # Recover
     recover_backoff_m: float = 0.25
+    max_backoff_multiple: int = 3
     collision_mark_radius_m: float = 0.12
+    collision_mark_offset_m: float = 0.05
+    margin_shrink: float = 0.6
+    min_margin_scale: float = 0.2
+    keep_target_recoveries: int = 2
     max_recoveries: int = 8
     reasoner_in_recover: bool = True
     async_reasoning: bool = False
@@ -92,6 +195,17 @@ class AgentConfig:
             raise ConfigError(f"find_passes must be in 1..5, got {self.find_passes}")
         if self.search_turns_per_sweep <= 0 or self.search_turn_deg <= 0:
             raise ConfigError("search_turn_deg and search_turns_per_sweep must be positive")
+        counts = ("turn_back_turns", "explore_headings", "max_backoff_multiple")
+        bad = [name for name in counts if getattr(self, name) <= 0]
+        lengths = ("visit_cell_m", "route_cell_m", "free_ahead_max_m", "explore_free_max_m")
+        bad += [name for name in lengths if getattr(self, name) <= 0]
+        if bad:
+            raise ConfigError(f"AgentConfig: {', '.join(bad)} must be positive")
+        if not 0.0 < self.margin_shrink <= 1.0 or not 0.0 < self.min_margin_scale <= 1.0:
+            raise ConfigError(
+                "AgentConfig: margin_shrink and min_margin_scale must be in (0, 1], got "
+                f"{self.margin_shrink} and {self.min_margin_scale}"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""
@@ -99,12 +213,16 @@ class AgentConfig:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> AgentConfig:
-        """Inverse of :meth:`to_dict`; unknown keys raise ConfigError naming them."""
+        """Inverse of :meth:`to_dict`; unknown keys raise ConfigError naming them (keys of
+        :data:`REMOVED_FIELDS` are dropped with a log message)."""
         known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
+        removed = sorted(set(d) & REMOVED_FIELDS)
+        if removed:
+            log.info("ignoring removed agent config keys %s (they changed no result)", removed)
+        unknown = sorted(set(d) - known - REMOVED_FIELDS)
         if unknown:
             raise ConfigError(f"unknown agent config keys: {unknown}; valid: {sorted(known)}")
-        d = dict(d)
+        d = {k: v for k, v in d.items() if k not in REMOVED_FIELDS}
         for key, sub in (
             ("map", ObstacleMapConfig),
             ("planner", PlannerConfig),

@@ -1,0 +1,195 @@
+"""What every state handler shares: the agent's parts and belief, and its small I/O.
+
+I/O means asking the reasoner (:meth:`AgentCore.ask`), detecting with the grounder
+(:meth:`AgentCore.detect`) and emitting trace events; decisions are made with
+:meth:`AgentCore.act` / :meth:`AgentCore.goto`, which also move the belief to the next state.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from optisight.agent.base import Decision, EventSink, State
+from optisight.agent.belief import Belief, signed_distance_past
+from optisight.agent.config import AgentConfig
+from optisight.errors import OptiSightError
+from optisight.mapping import ObstacleMap
+from optisight.perception.base import Grounder
+from optisight.perception.door_target import DoorTarget
+from optisight.perception.fusion import FusionConfig
+from optisight.perception.localization import LocalizationConfig
+from optisight.planning import (
+    FollowerConfig,
+    ProportionalController,
+    WaypointFollower,
+    WaypointPlanner,
+)
+from optisight.reasoning.async_reasoner import AsyncReasoner
+from optisight.reasoning.base import Reasoner, ReasonerContext
+from optisight.reasoning.schema import Reply
+from optisight.types import Action, Detection, Observation
+
+
+def _discard(event: dict[str, Any]) -> None:
+    return None
+
+
+class AgentCore:
+    """The FSM's parts (injected roles, map, planner, controller) and its episode memory.
+
+    Args:
+        grounder: Finds the doorway (and obstacles) in images.
+        reasoner: The VLM role, asked only at decision points (Search and Recover).
+        config: All constants.
+    """
+
+    def __init__(self, grounder: Grounder, reasoner: Reasoner, config: AgentConfig) -> None:
+        self.grounder = grounder
+        self.reasoner = reasoner
+        self.config = config
+        self.async_reasoner = AsyncReasoner(reasoner, blocking=not config.async_reasoning)
+        self.planner = WaypointPlanner(config.planner)
+        self.controller = ProportionalController(config.controller)
+        self.localization = LocalizationConfig(goal_offset_m=config.goal_offset_m)
+        self.fusion = FusionConfig(goal_offset_m=config.goal_offset_m)
+        self.emit: EventSink = _discard
+        self.belief = Belief()
+        self.map = ObstacleMap(config.map)
+        self.follower: WaypointFollower | None = None
+        self.instruction = config.goal
+        self.last_detections: list[Detection] = []
+        self.last_detections_step = -1
+
+    def start(self, instruction: str, emit: EventSink) -> None:
+        """Forget the last episode: a new belief, an empty map, no route."""
+        self.emit = emit
+        self.instruction = instruction or self.config.goal
+        self.belief = Belief()
+        self.map = ObstacleMap(self.config.map)
+        self.follower = None
+
+    # ---- decisions --------------------------------------------------------------------------
+
+    def act(
+        self,
+        state: State,
+        next_state: State,
+        action: Action | None,
+        reason: str,
+        **kw: Any,
+    ) -> Decision:
+        """A decision by ``state``; the belief moves to ``next_state``."""
+        self.belief.state = next_state
+        if action is not None:
+            self.belief.last_actions.append(f"{action} ({state.value})")
+        return Decision(action, state, next_state, reason, **kw)
+
+    def goto(self, state: State, next_state: State, reason: str, **data: Any) -> Decision:
+        """An internal transition (no action) with trace ``data``."""
+        return self.act(state, next_state, None, reason, data=data)
+
+    def is_tilted_from(self, obs: Observation, tilt_rad: float) -> bool:
+        """Whether the camera is away from ``tilt_rad`` by more than the tolerance."""
+        return abs(obs.camera_tilt_rad - tilt_rad) > self.config.tilt_tolerance_rad
+
+    # ---- I/O --------------------------------------------------------------------------------
+
+    def context(self, state: State, obs: Observation, **hints: Any) -> ReasonerContext:
+        """What the reasoner is told besides the image."""
+        b = self.belief
+        return ReasonerContext(
+            goal=self.instruction,
+            state=state.value,
+            last_actions=tuple(b.last_actions),
+            counters={
+                "turned_deg": round(b.turned_deg),
+                "explore_legs": b.explore_legs,
+                "recoveries": b.recoveries,
+            },
+            hints=hints,
+            image_size=(obs.intrinsics.width, obs.intrinsics.height),
+        )
+
+    def ask(self, state: State, obs: Observation, **hints: Any) -> Reply | None:
+        """Ask the reasoner; returns the reply, or None while an async request is in flight."""
+        b = self.belief
+        if b.reasoner_ticket is None:
+            ctx = self.context(state, obs, **hints)
+            b.reasoner_ticket = self.async_reasoner.submit(state.value, obs, ctx)
+            b.request_yaw_rad, b.request_step = obs.pose.yaw_rad, obs.step
+            self.emit({"type": "reasoner_request", "state": state.value, "step": obs.step, **hints})
+        reply = self.async_reasoner.poll()
+        if reply is None:
+            return None
+        b.reasoner_ticket = None
+        b.last_reasoning = reply.reasoning
+        requested = obs.step if b.request_step is None else b.request_step
+        self.emit(
+            {
+                "type": "reasoner_reply",
+                "state": state.value,
+                "step": obs.step,
+                "actions_meanwhile": obs.step - requested,
+                **reply.to_dict(),
+            }
+        )
+        return reply
+
+    def detect(self, obs: Observation, prompts: tuple[str, ...]) -> list[Detection]:
+        """The grounder's detections (none if it fails; the failure is traced)."""
+        t0 = time.perf_counter()
+        try:
+            dets = list(self.grounder.detect(obs, prompts))
+            # A fallback grounder answers for a failed primary; the failure is still recorded.
+            error = getattr(self.grounder, "last_error", None)
+        except OptiSightError as exc:
+            dets, error = [], f"{type(exc).__name__}: {exc}"
+        self.last_detections, self.last_detections_step = dets, obs.step
+        self.emit(
+            {
+                "type": "grounder_call",
+                "backend": self.grounder.name,
+                "oracle": self.grounder.is_oracle,
+                "step": obs.step,
+                "prompts": list(prompts),
+                "n": len(dets),
+                "latency_ms": round(1000 * (time.perf_counter() - t0), 3),
+                "error": error,
+                "best": None
+                if not dets
+                else {"label": dets[0].label, "score": dets[0].score, "box": dets[0].box_xyxy},
+            }
+        )
+        return dets
+
+    # ---- shared by Scan and Navigate --------------------------------------------------------
+
+    def new_follower(self, waypoints_xy: np.ndarray, obs: Observation) -> WaypointFollower:
+        """A follower of ``waypoints_xy`` (world) from the current pose."""
+        return WaypointFollower(
+            waypoints_xy,
+            obs.pose.xy,
+            FollowerConfig(reach_radius_m=self.config.planner.reach_radius_m),
+            self.controller,
+        )
+
+    def believes_past(self, door: DoorTarget, obs: Observation) -> bool:
+        """Past ``door``'s threshold by the margin, plus a buffer for localization error."""
+        cfg = self.config
+        margin = cfg.success_margin_m + cfg.success_buffer_m
+        return signed_distance_past(door, obs.pose.xy) >= margin
+
+    def finish(self, state: State) -> Decision:
+        """Stop, claiming success."""
+        return self.act(
+            state,
+            State.DONE,
+            Action.stop(),
+            f"passed the threshold by >= {self.config.success_margin_m} m "
+            f"(+{self.config.success_buffer_m} m buffer): stop",
+            done=True,
+            claimed_success=True,
+        )

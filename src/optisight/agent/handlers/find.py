@@ -1,0 +1,92 @@
+"""Find: localize the doorway with the grounder in up to ``find_passes`` passes from slightly
+different views and fuse them in 3D (paper: up to three passes)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from optisight.agent.base import Decision, State
+from optisight.agent.handlers.core import AgentCore
+from optisight.geometry.camera import bearing_of_pixel
+from optisight.perception.base import DOOR_PROMPTS
+from optisight.perception.door_target import DoorTarget
+from optisight.perception.fusion import fuse_door_targets
+from optisight.perception.localization import localize_door
+from optisight.types import Action, Detection, Observation
+
+F = State.FIND
+
+
+def handle_find(core: AgentCore, obs: Observation) -> Decision:
+    """One Find pass: centre the target, localize it, and fuse the passes into the target."""
+    b, cfg = core.belief, core.config
+    if core.is_tilted_from(obs, 0.0):
+        return core.act(F, F, Action.tilt(0.0), "level the camera to look")
+    dets = [d for d in core.detect(obs, DOOR_PROMPTS) if d.score > 0]
+    target = None
+    if dets:
+        turn = _centring_turn(core, obs, dets[0])
+        if turn is not None:
+            b.find_pass += 1
+            return core.act(F, F, Action.turn(turn), "bring the whole target into view")
+        target = localize_door(dets[0], obs, core.localization)
+        if target is not None and target.partial:
+            target = None  # an opening cut by the image edge is not a confirmed doorway
+    b.find_pass += 1
+    if target is not None:
+        b.find_targets.append(target)
+    enough = len(b.find_targets) >= cfg.find_min_passes and (
+        len(b.find_targets) >= cfg.find_passes or agree(b.find_targets, cfg.find_agree_m)
+    )
+    if enough or (b.find_pass >= cfg.find_passes and b.find_targets):
+        door = fuse_door_targets(b.find_targets, core.fusion)
+        b.door = door
+        core.emit({"type": "door_target", "passes": len(b.find_targets), **door_dict(door)})
+        b.reset_find()
+        b.turned_deg, b.find_failures = 0.0, 0
+        return core.goto(F, State.SCAN, "target localized in 3D")
+    if b.find_pass >= cfg.find_passes:
+        b.reset_find()
+        b.find_failures += 1
+        b.find_fail_xy = obs.pose.xy
+        return core.goto(F, State.SEARCH, "target not confirmed; back to Search")
+    pan = cfg.find_pan_deg * (1 if b.find_pass % 2 else -1) * (1 if b.find_pass < 2 else 2)
+    return core.act(F, F, Action.turn(pan), "new view for the next pass")
+
+
+def _centring_turn(core: AgentCore, obs: Observation, det: Detection) -> float | None:
+    """The turn (degrees, left positive) that brings an off-centre or edge-cut detection into
+    full view while passes remain, else ``None``."""
+    cfg = core.config
+    theta, _ = bearing_of_pixel(obs.intrinsics, np.array(det.box_center))
+    x0, _, x1, _ = det.box_xyxy
+    cut_left = x0 <= cfg.find_edge_px
+    cut_right = x1 >= obs.intrinsics.width - 1 - cfg.find_edge_px
+    off_centre = abs(math.degrees(float(theta))) > cfg.find_off_centre_deg
+    if not (off_centre or cut_left != cut_right) or core.belief.find_pass >= cfg.find_passes:
+        return None
+    if off_centre and not (cut_left or cut_right):
+        return -math.degrees(float(theta))
+    return cfg.find_cut_turn_deg if cut_left and not cut_right else -cfg.find_cut_turn_deg
+
+
+def agree(targets: list[DoorTarget], tol_m: float) -> bool:
+    """Whether the last two targets' centres lie within ``tol_m`` metres."""
+    if len(targets) < 2:
+        return False
+    a, c = targets[-1].center_xy, targets[-2].center_xy
+    return bool(np.linalg.norm(a - c) < tol_m)
+
+
+def door_dict(door: DoorTarget) -> dict[str, Any]:
+    """The trace form of a door target."""
+    return {
+        "center_xy": [float(v) for v in door.center_xy],
+        "normal_xy": [float(v) for v in door.normal_xy],
+        "goal_xy": [float(v) for v in door.goal_xy],
+        "width_m": float(door.width_m),
+        "confidence": float(door.confidence),
+    }

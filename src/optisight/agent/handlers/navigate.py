@@ -1,0 +1,72 @@
+"""Navigate: follow the waypoints with proportional steering, re-scan periodically, and stop
+once the robot believes it is past the threshold (paper: re-scan every 15 control steps)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from optisight.agent.base import Decision, State
+from optisight.agent.belief import signed_distance_past
+from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.recover import enter_recover
+from optisight.planning import path_is_clear
+from optisight.types import ActionKind, Observation
+
+N = State.NAVIGATE
+
+
+def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
+    """One control step toward the current waypoint (or a transition to Scan / Recover)."""
+    b, cfg = core.belief, core.config
+    door = b.door
+    if door is None or core.follower is None:
+        return core.goto(N, State.SEARCH, "no target or plan")
+    if core.believes_past(door, obs):
+        return core.finish(N)
+    if b.steps_since_scan >= cfg.rescan_every_steps:
+        return core.goto(N, State.SCAN, f"periodic re-scan after {b.steps_since_scan} steps")
+    core.follower.advance(obs.pose)
+    if core.follower.done:
+        # Waypoints exhausted but not yet past: push on along the door normal.
+        goal = door.goal_xy + cfg.push_on_m * door.normal_xy
+        core.follower = core.new_follower(np.asarray([goal]), obs)
+    if not path_still_clear(core, obs):
+        b.blocked_rescans += 1
+        if b.blocked_rescans > cfg.max_blocked_rescans:
+            b.blocked_rescans = 0
+            reason = "invalid path: blocked after replanning"
+            return enter_recover(core, N, reason, obs, None)
+        return core.goto(N, State.SCAN, "new obstacle on the path: replan")
+    follower = core.follower
+    action = core.controller.command(obs.pose, follower.current)
+    b.steps_since_scan += 1
+    if action.kind is ActionKind.MOVE_FORWARD:
+        b.blocked_rescans = 0
+    reason = f"steer to waypoint {follower.index + 1}/{follower.total}"
+    return core.act(N, N, action, reason)
+
+
+def path_still_clear(core: AgentCore, obs: Observation, *, force: bool = False) -> bool:
+    """Revalidate the remaining route on the updated map, up to the approach of the door
+    (the opening itself was measured by perception and its jambs are expected nearby).
+
+    A plan that does not pass this check on the map it was made on (e.g. it starts by
+    leaving an inflated region) is not revalidated; the periodic re-scan replans it.
+    """
+    b, cfg = core.belief, core.config
+    if not force and (not b.plan_checkable or core.map.version == b.plan_map_version):
+        return True
+    b.plan_map_version = core.map.version
+    door = b.door
+    if door is None:
+        return True
+    rest = core.follower.remaining_xy if core.follower is not None else np.zeros((0, 2))
+    keep = [p for p in rest if signed_distance_past(door, p) < -cfg.path_check_before_m]
+    if not keep:
+        return True
+    return path_is_clear(
+        np.vstack([obs.pose.xy[None], np.asarray(keep)]),
+        core.map,
+        skip_start_m=cfg.path_check_skip_m,
+        margin_scale=b.margin_scale,
+    )

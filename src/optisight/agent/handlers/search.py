@@ -1,0 +1,171 @@
+"""Search: sweep in small turns and ask the reasoner at decision points; explore after a full
+turn (paper: 9 x 10 deg between decision points; exploration is beyond the paper)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from optisight.agent.base import Decision, State
+from optisight.agent.handlers.core import AgentCore
+from optisight.geometry.camera import wrap_angle
+from optisight.perception.base import DOOR_PROMPTS
+from optisight.reasoning.schema import NextAction, Reply
+from optisight.types import Action, ActionKind, Observation
+
+S = State.SEARCH
+
+
+def handle_search(core: AgentCore, obs: Observation) -> Decision:
+    """Level the camera, sweep between decision points, and follow the reasoner's reply."""
+    b, cfg = core.belief, core.config
+    if core.is_tilted_from(obs, 0.0) and b.reasoner_ticket is None:
+        return core.act(S, S, Action.tilt(0.0), "level the camera to search")
+    if b.reasoner_ticket is None and not at_decision_point(core, obs):
+        if b.sweep_turns_left > 0:
+            return sweep_turn(core)
+        if b.turned_deg >= cfg.explore_after_deg:
+            return explore(core, obs)
+        b.sweep_turns_left = cfg.search_turns_per_sweep
+        return sweep_turn(core)
+    if b.reasoner_ticket is None:
+        b.asked_views.append((obs.pose.x_m, obs.pose.y_m, obs.pose.yaw_rad))
+    reply = core.ask(S, obs, turned_deg=round(b.turned_deg))
+    if reply is None:  # asynchronous: keep scanning while the reasoner thinks
+        if b.sweep_turns_left > 0:
+            return sweep_turn(core)
+        wait = Action(ActionKind.WAIT, cfg.search_turn_interval_s)
+        return core.act(S, S, wait, "waiting for the reasoner")
+    return _follow_reply(core, obs, reply)
+
+
+def _follow_reply(core: AgentCore, obs: Observation, reply: Reply) -> Decision:
+    b, cfg = core.belief, core.config
+    if reply.target_visible or reply.next_action is NextAction.APPROACH_TARGET:
+        asked_yaw = obs.pose.yaw_rad if b.request_yaw_rad is None else b.request_yaw_rad
+        back = wrap_angle(asked_yaw - obs.pose.yaw_rad)
+        b.sweep_turns_left = 0
+        b.reset_find()
+        if abs(math.degrees(back)) > 1.0:  # the reply is about an earlier view
+            b.pending.append((Action.turn(math.degrees(back)), "turn back to the view"))
+        return core.goto(S, State.FIND, f"reasoner: target visible ({reply.reasoning})")
+    if b.turned_deg >= cfg.explore_after_deg:
+        return explore(core, obs)
+    if reply.next_action in (NextAction.TURN_LEFT, NextAction.TURN_RIGHT):
+        sign = 1.0 if reply.next_action is NextAction.TURN_LEFT else -1.0
+        b.turned_deg += cfg.reasoner_turn_deg
+        turn = Action.turn(sign * cfg.reasoner_turn_deg)
+        return core.act(S, S, turn, f"reasoner: {reply.reasoning}")
+    if reply.next_action is NextAction.TURN_BACK:
+        step_deg = cfg.turn_back_deg / cfg.turn_back_turns
+        b.turned_deg += cfg.turn_back_deg
+        b.pending.extend(
+            (Action.turn(step_deg), "turning back") for _ in range(cfg.turn_back_turns - 1)
+        )
+        return core.act(S, S, Action.turn(step_deg), "turning back")
+    if reply.next_action is NextAction.GO_AHEAD and free_ahead_m(core, obs) > (
+        cfg.go_ahead_min_free_m
+    ):
+        move = Action.forward(cfg.explore_step_m)
+        return core.act(S, S, move, f"reasoner: {reply.reasoning}")
+    # scan_around, stop (not allowed inside the room), parse failures and errors: sweep.
+    b.sweep_turns_left = cfg.search_turns_per_sweep
+    return sweep_turn(core)
+
+
+def sweep_turn(core: AgentCore) -> Decision:
+    """One rotation of the scan sweep."""
+    b, cfg = core.belief, core.config
+    b.sweep_turns_left -= 1
+    b.turned_deg += cfg.search_turn_deg
+    sign = 1.0 if cfg.search_left_first else -1.0
+    done = cfg.search_turns_per_sweep - b.sweep_turns_left
+    turn = Action.turn(sign * cfg.search_turn_deg)
+    return core.act(S, S, turn, f"scan sweep: {done}/{cfg.search_turns_per_sweep}")
+
+
+def explore(core: AgentCore, obs: Observation) -> Decision:
+    """After a full turn without the target: head for open, least visited space.
+
+    Each of ``explore_headings`` headings is scored by the free distance along it on the
+    depth-built map (unknown counts as free, capped at ``explore_free_max_m``) minus a penalty
+    for the visits of the cell along it. Bounded by ``max_explore_legs``.
+    """
+    b, cfg = core.belief, core.config
+    if b.explore_legs >= cfg.max_explore_legs:
+        reason = f"no exit found after {b.explore_legs} exploration legs"
+        return core.act(S, State.DONE, Action.stop(), reason, done=True)
+    b.explore_legs += 1
+    b.turned_deg = 0.0
+    best, best_score, best_free = obs.pose.yaw_rad, -math.inf, 0.0
+    spacing_deg = 360.0 / cfg.explore_headings
+    for k in range(cfg.explore_headings):
+        heading = obs.pose.yaw_rad + math.radians(spacing_deg * k)
+        free = float(core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.explore_free_max_m))
+        along = min(free, cfg.explore_probe_m)
+        probe = obs.pose.xy + along * np.array([math.cos(heading), math.sin(heading)])
+        score = free - cfg.explore_visit_penalty_m * b.visits_near(probe, cfg.visit_cell_m)
+        if score > best_score:
+            best, best_score, best_free = heading, score, free
+    turn = math.degrees(wrap_angle(best - obs.pose.yaw_rad))
+    core.emit({"type": "explore", "heading_rad": best, "score": best_score, "leg": b.explore_legs})
+    moves = int(
+        np.clip(
+            (best_free - cfg.explore_stop_short_m) / cfg.explore_step_m,
+            1,
+            cfg.explore_moves_per_leg,
+        )
+    )
+    for _ in range(moves):
+        b.pending.append((Action.forward(cfg.explore_step_m), "exploring"))
+    reason = f"explore toward open, unvisited space (score {best_score:.1f})"
+    return core.act(S, S, Action.turn(turn), reason)
+
+
+def at_decision_point(core: AgentCore, obs: Observation) -> bool:
+    """Whether Search should ask the reasoner about the current view.
+
+    Decision points: the first view of the episode and the first view after Recover gave
+    up the target; the end of every sweep when ``search_ask_every_sweep`` (the paper's
+    schedule); and any view in which the grounder flags a door candidate the reasoner has
+    not judged yet (it then confirms or rejects it: a closet door, a painting, a mirror
+    image). Exploration legs and sweeps in between run without requests.
+    """
+    b, cfg = core.belief, core.config
+    if not b.asked_views:
+        return True
+    ask_on_arrival, b.ask_on_arrival = b.ask_on_arrival, False
+    if ask_on_arrival and novel_view(core, obs, math.inf):
+        return True
+    if (
+        b.sweep_turns_left <= 0
+        and cfg.search_ask_every_sweep
+        and novel_view(core, obs, cfg.sweep_view_tol_deg)
+    ):
+        return True
+    if not cfg.search_candidate_check or not novel_view(core, obs, cfg.candidate_view_tol_deg):
+        return False
+    if b.find_failures >= cfg.find_failures_to_move_on and b.find_fail_xy is not None:
+        if float(np.linalg.norm(obs.pose.xy - b.find_fail_xy)) < cfg.find_fail_radius_m:
+            return False  # candidates here could not be confirmed twice: move on first
+        b.find_failures = 0
+    dets = core.detect(obs, DOOR_PROMPTS)
+    return any(d.score >= cfg.search_candidate_score for d in dets)
+
+
+def novel_view(core: AgentCore, obs: Observation, tol_deg: float) -> bool:
+    """False if the reasoner already judged a view from within ``asked_view_radius_m`` and
+    ``tol_deg`` degrees of heading."""
+    radius_m = core.config.asked_view_radius_m
+    for x, y, yaw in core.belief.asked_views:
+        near = math.hypot(obs.pose.x_m - x, obs.pose.y_m - y) < radius_m
+        if near and abs(math.degrees(float(wrap_angle(obs.pose.yaw_rad - yaw)))) < tol_deg:
+            return False
+    return True
+
+
+def free_ahead_m(core: AgentCore, obs: Observation) -> float:
+    """Free map distance straight ahead, metres (at most ``free_ahead_max_m``)."""
+    max_m = core.config.free_ahead_max_m
+    return float(core.map.free_distance_m(obs.pose.xy, obs.pose.yaw_rad, max_m=max_m))
