@@ -71,14 +71,15 @@ def instrument(timer: SectionTimer) -> None:
     import optisight.evaluation.policies as policies
     import optisight.evaluation.runner as runner
     import optisight.sim.registry as registry
-    from optisight.evaluation import baselines
-    from optisight.evaluation.vlm_every_step import VlmEveryStepPolicy
+    from optisight.agent.baselines.oracle_path import OraclePathPolicy
+    from optisight.agent.baselines.spin_and_go import SpinAndGoPolicy
+    from optisight.agent.baselines.vlm_every_step import VlmEveryStepPolicy
     from optisight.sim.mujoco.simulator import MujocoSimulator
 
     timer.wrap(runner, "run_episode", "bookkeeping")
     timer.wrap(registry, "make_simulator", "setup")
     timer.wrap(runner, "make_oracle", "setup")
-    timer.wrap(policies, "make_policy", "setup")
+    timer.wrap(policies, "build_policy", "setup")
     timer.wrap(runner, "compute_metrics", "metrics")
     timer.wrap(MujocoSimulator, "observe", "render")
     timer.wrap(MujocoSimulator, "step", "simulate")
@@ -97,7 +98,7 @@ def instrument(timer: SectionTimer) -> None:
     _wrap_optional(timer, "optisight.planning.planner", "WaypointPlanner", "plan",
                    "mapping_planning")
     _wrap_optional(timer, "optisight.agent.fsm", "OptiSightAgent", "act", "agent")
-    for cls in (baselines.OraclePathPolicy, baselines.SpinAndGoPolicy, VlmEveryStepPolicy):
+    for cls in (OraclePathPolicy, SpinAndGoPolicy, VlmEveryStepPolicy):
         timer.wrap(cls, "act", "agent")
 
 

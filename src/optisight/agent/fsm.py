@@ -25,6 +25,7 @@ from optisight.agent.base import Decision, EventSink, State
 from optisight.agent.belief import Belief
 from optisight.agent.config import AgentConfig
 from optisight.agent.handlers import HANDLERS, AgentCore, enter_recover
+from optisight.agent.registry import PolicyContext
 from optisight.mapping import ObstacleMap
 from optisight.perception.base import Grounder
 from optisight.planning import WaypointFollower
@@ -120,3 +121,11 @@ class OptiSightAgent:
             "door": core.belief.door,
             "reasoning": core.belief.last_reasoning,
         }
+
+
+def build_optisight(context: PolicyContext) -> OptiSightAgent:
+    """The registry factory of ``optisight``: the FSM with the injected grounder and reasoner
+    (it takes no oracle)."""
+    components = context.components
+    grounder = components.grounder()
+    return OptiSightAgent(grounder, components.reasoner(), context.agent_config)

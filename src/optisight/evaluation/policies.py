@@ -1,22 +1,30 @@
-"""Policy registry: ``--agent NAME`` -> a Policy built for one episode.
+"""What a run hands the policy registry: the roles built from a :class:`RunConfig`, the
+robot's action sizes, and — for privileged policies only — the scene oracle.
 
-``optisight`` is the FSM of :mod:`optisight.agent.fsm`; the baselines run through the same
-harness for side-by-side figures.
+The policies themselves and their registry live in :mod:`optisight.agent.registry`; this module
+is the evaluation side of the composition (it may import the simulator's oracle, the agent
+may not).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass, field
+from functools import partial
 
 from optisight.agent.base import Policy
-from optisight.errors import ConfigError
+from optisight.agent.registry import (
+    MotionSpec,
+    PathOracle,
+    PolicyContext,
+    PrivilegedInputs,
+    make_policy,
+    policy_spec,
+)
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.metrics import MetricsOracle
 from optisight.perception.base import Grounder, make_grounder
+from optisight.reasoning.base import Reasoner, make_reasoner
 from optisight.scenarios.scenario import Scenario
-
-PolicyFactory = Callable[[RunConfig, Scenario, int, MetricsOracle], Policy]
 
 
 def build_grounder(cfg: RunConfig) -> Grounder:
@@ -29,47 +37,77 @@ def build_grounder(cfg: RunConfig) -> Grounder:
     return FallbackGrounder(primary, make_grounder(cfg.fallback_grounder))
 
 
-def build_reasoner(cfg: RunConfig, grounder: Grounder) -> Any:
-    """The configured reasoner (the heuristic one answers from the grounder)."""
-    from optisight.reasoning.base import make_reasoner
-
-    if cfg.reasoner == "heuristic":
-        return make_reasoner("heuristic", grounder=grounder, **cfg.reasoner_options)
-    return make_reasoner(cfg.reasoner, **cfg.reasoner_options)
+def build_reasoner(cfg: RunConfig, grounder: Grounder | None) -> Reasoner:
+    """The configured reasoner; its registry factory decides whether it uses ``grounder``."""
+    return make_reasoner(cfg.reasoner, grounder=grounder, **cfg.reasoner_options)
 
 
-def _optisight(cfg: RunConfig, scenario: Scenario, seed: int, oracle: MetricsOracle) -> Policy:
-    from optisight.agent.fsm import OptiSightAgent
+@dataclass
+class RunComponents:
+    """The roles of one run, each built on first use (see
+    :class:`~optisight.agent.registry.Components`)."""
 
-    grounder = build_grounder(cfg)
-    return OptiSightAgent(grounder, build_reasoner(cfg, grounder), cfg.agent_config)
+    config: RunConfig
+    _grounder: Grounder | None = field(default=None, init=False)
+    _reasoner: Reasoner | None = field(default=None, init=False)
 
+    def grounder(self) -> Grounder:
+        """The configured grounder (built once)."""
+        if self._grounder is None:
+            self._grounder = build_grounder(self.config)
+        return self._grounder
 
-POLICIES: dict[str, PolicyFactory] = {"optisight": _optisight}
-"""Registered policies. Baselines register themselves in :mod:`optisight.evaluation.baselines`."""
+    def reasoner(self) -> Reasoner:
+        """The configured reasoner (built once; the heuristic one answers from the grounder)."""
+        if self._reasoner is None:
+            self._reasoner = build_reasoner(self.config, self.grounder())
+        return self._reasoner
 
-
-def make_policy(cfg: RunConfig, scenario: Scenario, seed: int, oracle: MetricsOracle) -> Policy:
-    """Build the policy named by ``cfg.agent``."""
-    _load_baselines()
-    try:
-        factory = POLICIES[cfg.agent]
-    except KeyError:
-        raise ConfigError(
-            f"unknown agent {cfg.agent!r}; choose one of: {', '.join(sorted(POLICIES))}"
-        ) from None
-    return factory(cfg, scenario, seed, oracle)
-
-
-def policy_names() -> list[str]:
-    """All registered policy names."""
-    _load_baselines()
-    return sorted(POLICIES)
+    @property
+    def grounder_is_oracle(self) -> bool:
+        """Whether the grounder that was built reads ground truth (False if none was)."""
+        return self._grounder is not None and self._grounder.is_oracle
 
 
-def _load_baselines() -> None:
-    try:
-        import optisight.evaluation.baselines  # noqa: F401 - registers on import
-    except ModuleNotFoundError as exc:
-        if exc.name != "optisight.evaluation.baselines":
-            raise
+def policy_context(cfg: RunConfig, components: RunComponents | None = None) -> PolicyContext:
+    """What every policy receives for a run with ``cfg`` (roles from ``components``, else
+    new ones)."""
+    motion = MotionSpec(
+        forward_step_m=cfg.sim_config.forward_step_m, turn_step_deg=cfg.sim_config.turn_step_deg
+    )
+    return PolicyContext(cfg.agent_config, motion, components or RunComponents(cfg))
+
+
+def _widened_oracle(scenario: Scenario, seed: int, radius_m: float, extra_m: float) -> PathOracle:
+    from optisight.sim.oracle import Oracle
+
+    return Oracle(
+        scenario.scene(seed),
+        robot_radius_m=radius_m + extra_m,
+        success_margin_m=scenario.success_margin_m,
+    )
+
+
+def privileged_inputs(
+    cfg: RunConfig, scenario: Scenario, seed: int, oracle: MetricsOracle
+) -> PrivilegedInputs:
+    """The ground truth a privileged policy receives: the episode's oracle and, for the grid
+    oracle of a built-in scene, a builder of the same oracle for a wider robot."""
+    from optisight.sim.oracle import Oracle
+
+    widened = None
+    if isinstance(oracle, Oracle):
+        widened = partial(_widened_oracle, scenario, seed, cfg.sim_config.robot_radius_m)
+    return PrivilegedInputs(oracle, widened)
+
+
+def build_policy(
+    cfg: RunConfig, scenario: Scenario, seed: int, oracle: MetricsOracle
+) -> tuple[Policy, RunComponents]:
+    """The policy named by ``cfg.agent``, through the registry, and the roles it was given;
+    the oracle is handed over only if the policy is declared privileged."""
+    components = RunComponents(cfg)
+    privileged = None
+    if policy_spec(cfg.agent).privileged:
+        privileged = privileged_inputs(cfg, scenario, seed, oracle)
+    return make_policy(cfg.agent, policy_context(cfg, components), privileged), components

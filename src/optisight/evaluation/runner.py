@@ -94,7 +94,7 @@ def run_episode(
     given. A crash inside the episode is caught and recorded (with its traceback); the metrics
     are still computed from the partial trace.
     """
-    from optisight.evaluation.policies import make_policy
+    from optisight.evaluation.policies import RunComponents, build_policy
     from optisight.sim.registry import make_simulator
 
     cfg = (config or RunConfig()).resolved()
@@ -104,6 +104,7 @@ def run_episode(
     trace = TraceWriter(out_dir / "trace.jsonl" if out_dir else None)
     sim: Simulator | None = None
     policy: Policy | None = None
+    components: RunComponents | None = None
     oracle: MetricsOracle | None = None
     error: str | None = None
     outcome = "truncated"
@@ -112,7 +113,7 @@ def run_episode(
         sim = make_simulator(cfg.sim, scenario, cfg.sim_config)
         obs, _ = sim.reset(seed=seed)
         oracle = make_oracle(scenario, seed, sim)
-        policy = make_policy(cfg, scenario, seed, oracle)
+        policy, components = build_policy(cfg, scenario, seed, oracle)
         trace(
             {
                 "type": "episode_start",
@@ -160,7 +161,7 @@ def run_episode(
         config_hash=chash,
         agent=cfg.agent,
         grounder=cfg.grounder,
-        grounder_is_oracle=cfg.grounder == "sim-semantic",
+        grounder_is_oracle=components is not None and components.grounder_is_oracle,
         reasoner=cfg.reasoner,
         used_vlm=any(e.get("used_vlm") for e in trace.events if e["type"] == "reasoner_reply"),
         metrics=metrics,

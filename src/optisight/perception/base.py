@@ -38,11 +38,15 @@ class Grounder(Protocol):
 
     Attributes:
         name: The registry name of the backend.
-        is_oracle: True if the backend reads simulator ground truth.
     """
 
     name: str
-    is_oracle: bool
+
+    @property
+    def is_oracle(self) -> bool:
+        """True if the backend reads simulator ground truth (``sim-semantic``); records and
+        traces ask this, never the backend's name. Wrappers forward their backends' status."""
+        ...
 
     def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
         """Detections for any of ``prompts``, best first; ``label`` is the matched prompt."""

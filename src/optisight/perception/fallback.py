@@ -30,12 +30,16 @@ class FallbackGrounder:
         self.primary = primary
         self.fallback = fallback
         self.name = f"{primary.name}+fallback:{fallback.name}"
-        self.is_oracle = primary.is_oracle or fallback.is_oracle
         self.cooldown_calls = cooldown_calls
         self.failures: list[tuple[int, str]] = []
         self.last_error: str | None = None
         self._skip = 0
         self._streak = 0
+
+    @property
+    def is_oracle(self) -> bool:
+        """True if either grounder reads ground truth (either may answer a call)."""
+        return self.primary.is_oracle or self.fallback.is_oracle
 
     def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
         """Detections from the primary, or from the fallback if the primary fails."""

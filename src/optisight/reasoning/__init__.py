@@ -9,7 +9,14 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from optisight.reasoning.base import REASONERS, Reasoner, ReasonerContext, make_reasoner
+from optisight.reasoning.base import (
+    REASONERS,
+    DetectionSource,
+    Reasoner,
+    ReasonerContext,
+    make_reasoner,
+    reasoner_names,
+)
 from optisight.reasoning.parse import ParsedReply, parse_reply
 from optisight.reasoning.prompts import RenderedPrompt, load_template, render_prompt
 from optisight.reasoning.schema import (
@@ -32,6 +39,7 @@ __all__ = [
     "REASONERS",
     "REASONER_API_VERSION",
     "REPLY_JSON_SCHEMA",
+    "DetectionSource",
     "NextAction",
     "ParsedReply",
     "Reasoner",
@@ -41,6 +49,7 @@ __all__ = [
     "load_template",
     "make_reasoner",
     "parse_reply",
+    "reasoner_names",
     "render_prompt",
     *_LAZY,
 ]

@@ -13,14 +13,13 @@ history is kept or sent. Backends are chosen by short registry names (see
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 from optisight.errors import ConfigError
 from optisight.reasoning.schema import NextAction, Reply
-from optisight.types import Observation
+from optisight.types import Detection, Observation
 
 DEFAULT_GOAL = "Get out of the room"
 """The paper's instruction."""
@@ -82,27 +81,61 @@ class Reasoner(Protocol):
         ...
 
 
-REASONERS: dict[str, str] = {
-    "heuristic": "optisight.reasoning.heuristic:HeuristicReasoner",
-    "openai": "optisight.reasoning.openai_client:OpenAIReasoner",
-}
-"""Registry: name -> ``module:Class``. ``heuristic`` takes ``(grounder, config=None, **options)``;
-``openai`` takes ``(config=None, http_client=None, **options)``; ``options`` are fields of the
-backend's config class."""
+class DetectionSource(Protocol):
+    """What a reasoner may need of a grounder: ``detect``. Every
+    ``optisight.perception.base.Grounder`` satisfies it (reasoning and perception are
+    independent layer-1 packages, so the protocol is restated here structurally)."""
+
+    def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
+        """Detections for any of ``prompts``, best first; ``label`` is the matched prompt."""
+        ...
 
 
-def make_reasoner(name: str, **kwargs: Any) -> Reasoner:
+ReasonerFactory = Callable[..., Reasoner]
+"""``factory(grounder, **options) -> Reasoner``: ``grounder`` is the run's grounder (or
+``None``); ``options`` are fields of the backend's config class (or its constructor's keyword
+arguments)."""
+
+
+def _heuristic(grounder: DetectionSource | None, **options: Any) -> Reasoner:
+    """The ``heuristic`` reasoner, which answers from ``grounder``'s detections."""
+    if grounder is None:
+        raise ConfigError(
+            "the heuristic reasoner answers from a grounder's detections: pass grounder=..."
+        )
+    from optisight.reasoning.heuristic import HeuristicReasoner
+
+    return HeuristicReasoner(grounder, **options)
+
+
+def _openai(grounder: DetectionSource | None, **options: Any) -> Reasoner:
+    """The ``openai`` reasoner (any OpenAI-compatible server); it does not use ``grounder``."""
+    from optisight.reasoning.openai_client import OpenAIReasoner
+
+    return OpenAIReasoner(**options)
+
+
+REASONERS: dict[str, ReasonerFactory] = {"heuristic": _heuristic, "openai": _openai}
+"""Registry: name -> factory (see :data:`ReasonerFactory`); each imports its backend on use."""
+
+
+def reasoner_names() -> list[str]:
+    """All registered reasoner names, sorted."""
+    return sorted(REASONERS)
+
+
+def make_reasoner(name: str, grounder: DetectionSource | None = None, **options: Any) -> Reasoner:
     """Build a reasoner by registry name; an unknown name lists the valid ones.
 
     Args:
         name: A key of :data:`REASONERS`.
-        **kwargs: Passed to the class.
+        grounder: The run's grounder; the ``heuristic`` reasoner needs one, others ignore it.
+        **options: Passed to the backend (fields of its config class, or ``config=``).
     """
     try:
-        target = REASONERS[name]
+        factory = REASONERS[name]
     except KeyError:
         raise ConfigError(
-            f"unknown reasoner {name!r}; choose one of: {', '.join(sorted(REASONERS))}"
+            f"unknown reasoner {name!r}; choose one of: {', '.join(reasoner_names())}"
         ) from None
-    module, cls = target.split(":")
-    return getattr(importlib.import_module(module), cls)(**kwargs)  # type: ignore[no-any-return]
+    return factory(grounder, **options)

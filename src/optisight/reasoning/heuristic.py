@@ -18,12 +18,12 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
 from optisight.errors import ConfigError
-from optisight.reasoning.base import ReasonerContext
+from optisight.reasoning.base import DetectionSource, ReasonerContext
 from optisight.reasoning.prompts import DEFAULT_ALLOWED_ACTIONS, canonical_state
 from optisight.reasoning.schema import NextAction, Reply, box_from_pixels
 from optisight.types import Detection, Observation
@@ -34,16 +34,6 @@ HEURISTIC_DOOR_PROMPTS: tuple[str, ...] = ("doorway", "open door", "door frame",
 """The door prompts asked of the grounder by default; the same words as
 ``optisight.perception.base.DOOR_PROMPTS`` (reasoning does not import perception at run time —
 a unit test checks the two agree)."""
-
-
-class DetectionSource(Protocol):
-    """What the heuristic needs of a grounder: ``detect``. Every
-    ``optisight.perception.base.Grounder`` satisfies it (reasoning and perception are
-    independent layer-1 packages, so the protocol is restated here structurally)."""
-
-    def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
-        """Detections for any of ``prompts``, best first; ``label`` is the matched prompt."""
-        ...
 
 
 @dataclass(frozen=True)

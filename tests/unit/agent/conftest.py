@@ -14,6 +14,7 @@ from typing import Any
 
 import pytest
 
+from optisight.agent.base import Decision, State
 from optisight.agent.config import AgentConfig
 from optisight.agent.fsm import OptiSightAgent
 from optisight.perception.base import DOOR_PROMPTS, make_grounder
@@ -163,6 +164,40 @@ def collided_result(obs: Observation, kind: str = "move_forward") -> StepResult:
     )
 
 
+def run(
+    rig: Rig, sim: Any, obs: Observation, n: int, until: Any = None
+) -> tuple[list[Decision], Any]:
+    """Alternate ``act`` and ``sim.step`` like the episode loop, for at most ``n`` decisions."""
+    decisions: list[Decision] = []
+    last = None
+    for _ in range(n):
+        d = rig.agent.act(obs, last)
+        decisions.append(d)
+        if d.done or (until is not None and until(d)):
+            break
+        if d.action is not None:
+            last = sim.step(d.action)
+            obs = last.observation
+    return decisions, obs
+
+
+def enter_navigate(
+    world: World, scenario: str, pose: Pose, **cfg: Any
+) -> tuple[Rig, MujocoSimulator, Observation]:
+    """An agent that localized the exit from ``pose`` and went through Scan into Navigate."""
+    door = world.door(scenario, pose)
+    sim = world.sim(scenario, pose)
+    rig = make_rig(sim.observe(), **cfg)
+    rig.agent.belief.state, rig.agent.belief.door = State.SCAN, door
+    decisions, obs = run(rig, sim, sim.observe(), 4, until=lambda d: d.next_state is State.NAVIGATE)
+    assert decisions[-1].next_state is State.NAVIGATE
+    if rig.agent.belief.pending:  # a direct plan first restores the camera
+        (d,), obs = run(rig, sim, obs, 1)
+        assert d.action is not None
+        obs = sim.step(d.action).observation
+    return rig, sim, obs
+
+
 @pytest.fixture
 def kit() -> SimpleNamespace:
     """The factories of this folder (test modules cannot import conftest)."""
@@ -172,6 +207,8 @@ def kit() -> SimpleNamespace:
         Reasoner=ScriptedReasoner,
         rig=make_rig,
         collided=collided_result,
+        run=run,
+        enter_navigate=enter_navigate,
         WIDTH=WIDTH,
         HEIGHT=HEIGHT,
     )

@@ -1,7 +1,7 @@
 """The ``vlm-every-step`` baseline: ask the reasoner at every control step, execute its answer.
 
-This is the continuous-query design the paper argues against. It is registered by
-:mod:`optisight.evaluation.baselines`. Each step emits ``reasoner_request`` and
+This is the continuous-query design the paper argues against (registry name
+``vlm-every-step``, see :mod:`optisight.agent.registry`). Each step emits ``reasoner_request`` and
 ``reasoner_reply`` trace events with the same keys as the FSM (``used_vlm``, ``parse_ok``,
 ``error``, ``latency_s``), so the metrics count its requests the same way.
 """
@@ -11,15 +11,16 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from typing import Any
 
 import numpy as np
 
 from optisight.agent.base import Decision, EventSink, State
+from optisight.agent.baselines import discard
+from optisight.agent.config import AgentConfig
+from optisight.agent.registry import MotionSpec, PolicyContext
 from optisight.errors import OptiSightError
-from optisight.evaluation.config import RunConfig
 from optisight.geometry.camera import bearing_of_pixel
-from optisight.reasoning.base import ReasonerContext
+from optisight.reasoning.base import Reasoner, ReasonerContext
 from optisight.reasoning.schema import NextAction, Reply, box_to_pixels
 from optisight.types import Action, Observation, StepResult
 
@@ -30,10 +31,6 @@ MAX_APPROACH_TURN_DEG = 30.0
 """Largest turn ``approach_target`` issues at once."""
 
 
-def _noop(event: dict[str, Any]) -> None:
-    return None
-
-
 class VlmEveryStepPolicy:
     """Queries the reasoner at every control step and executes ``next_action``.
 
@@ -42,15 +39,17 @@ class VlmEveryStepPolicy:
 
     Args:
         reasoner: A :class:`~optisight.reasoning.base.Reasoner`.
-        config: The run configuration (goal text, step and turn sizes).
+        agent_config: The agent's constants (goal text, the scan turn).
+        motion: The robot's action sizes.
     """
 
     name = "vlm-every-step"
 
-    def __init__(self, reasoner: Any, config: RunConfig) -> None:
+    def __init__(self, reasoner: Reasoner, agent_config: AgentConfig, motion: MotionSpec) -> None:
         self._reasoner = reasoner
-        self._cfg = config
-        self._emit: EventSink = _noop
+        self._agent = agent_config
+        self._motion = motion
+        self._emit: EventSink = discard
         self._state = State.SEARCH
         self._last_actions: deque[str] = deque(maxlen=5)
         self._turned_deg = 0.0
@@ -69,7 +68,7 @@ class VlmEveryStepPolicy:
         state = self._state
         k = observation.intrinsics
         ctx = ReasonerContext(
-            goal=self._cfg.agent_config.goal,
+            goal=self._agent.goal,
             state=state.value,
             last_actions=tuple(self._last_actions),
             counters={
@@ -87,7 +86,8 @@ class VlmEveryStepPolicy:
             reply = self._reasoner.ask(state.value, observation, ctx)
         except OptiSightError as exc:
             reply = Reply.failure(
-                error=f"{type(exc).__name__}: {exc}", state=state.value,
+                error=f"{type(exc).__name__}: {exc}",
+                state=state.value,
                 used_vlm=bool(getattr(self._reasoner, "uses_vlm", False)),
                 latency_s=time.perf_counter() - t0,
             )
@@ -112,8 +112,12 @@ class VlmEveryStepPolicy:
         self._last_actions.append(reply.next_action.value)
         if action.kind.value == "stop":
             return Decision(
-                action, state, State.DONE, f"the reasoner said stop: {reply.reasoning}",
-                done=True, claimed_success=True,
+                action,
+                state,
+                State.DONE,
+                f"the reasoner said stop: {reply.reasoning}",
+                done=True,
+                claimed_success=True,
             )
         self._turned_deg += abs(action.signed_turn_deg)
         if action.kind.value == "move_forward":
@@ -121,7 +125,7 @@ class VlmEveryStepPolicy:
         return Decision(action, state, next_state, why, data={"next_action": reply.next_action})
 
     def _map(self, reply: Reply, observation: Observation) -> tuple[Action, str]:
-        sim = self._cfg.sim_config
+        sim = self._motion
         turn = sim.turn_step_deg
         a = reply.next_action
         if a is NextAction.GO_AHEAD:
@@ -133,7 +137,7 @@ class VlmEveryStepPolicy:
         if a is NextAction.TURN_BACK:
             return Action.turn(180.0), "turn back"
         if a is NextAction.SCAN_AROUND:
-            return Action.turn(self._cfg.agent_config.search_turn_deg), "scan around"
+            return Action.turn(self._agent.search_turn_deg), "scan around"
         if a is NextAction.STOP:
             return Action.stop(), "stop"
         # approach_target: steer toward the box centre, else move on.
@@ -152,3 +156,8 @@ class VlmEveryStepPolicy:
         closer = getattr(self._reasoner, "close", None)
         if callable(closer):
             closer()
+
+
+def build_vlm_every_step(context: PolicyContext) -> VlmEveryStepPolicy:
+    """The registry factory of ``vlm-every-step`` (it takes no oracle)."""
+    return VlmEveryStepPolicy(context.components.reasoner(), context.agent_config, context.motion)

@@ -10,8 +10,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 import pytest
 
 from optisight.agent.config import AgentConfig
+from optisight.agent.registry import policy_names
 from optisight.evaluation.config import RunConfig
-from optisight.evaluation.policies import policy_names
 from optisight.evaluation.runner import run_episode
 from optisight.evaluation.trace import read_trace
 from optisight.scenarios.suites import get_scenario
