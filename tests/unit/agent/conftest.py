@@ -17,6 +17,7 @@ import pytest
 from optisight.agent.base import Decision, State
 from optisight.agent.config import AgentConfig
 from optisight.agent.fsm import OptiSightAgent
+from optisight.agent.handlers import AgentCore
 from optisight.perception.base import DOOR_PROMPTS, make_grounder
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.localization import localize_door
@@ -153,6 +154,20 @@ def make_rig(
     return Rig(agent, grounder, reasoner, events)
 
 
+def make_core(
+    obs: Observation, grounder: Any = None, reasoner: Any = None, **config: Any
+) -> tuple[AgentCore, list[dict[str, Any]]]:
+    """The FSM's shared core for calling one handler directly, with ``obs`` in its map;
+    ``config`` are :class:`AgentConfig` fields. Returns the core and its trace events."""
+    grounder = grounder if grounder is not None else ScriptedGrounder()
+    reasoner = reasoner if reasoner is not None else ScriptedReasoner()
+    core = AgentCore(grounder, reasoner, AgentConfig(**config))
+    events: list[dict[str, Any]] = []
+    core.start("Get out of the room", events.append)
+    core.map.integrate(obs)
+    return core, events
+
+
 def collided_result(obs: Observation, kind: str = "move_forward") -> StepResult:
     """A step result that reports a blocked move, as the MuJoCo simulator does."""
     return StepResult(
@@ -206,6 +221,7 @@ def kit() -> SimpleNamespace:
         Grounder=ScriptedGrounder,
         Reasoner=ScriptedReasoner,
         rig=make_rig,
+        core=make_core,
         collided=collided_result,
         run=run,
         enter_navigate=enter_navigate,

@@ -47,8 +47,9 @@ def test_spin_and_go_finds_the_door_and_drives_at_it(tmp_path):
 
 
 def test_vlm_every_step_asks_at_every_step(tmp_path):
-    cfg = RunConfig(agent="vlm-every-step", grounder="sim-semantic",
-                    agent_config=AgentConfig(max_actions=12))
+    cfg = RunConfig(
+        agent="vlm-every-step", grounder="sim-semantic", agent_config=AgentConfig(max_actions=12)
+    )
     rec = run_episode(get_scenario("smoke-turn-around-v1"), 0, cfg, tmp_path)
     events = read_trace(tmp_path / "trace.jsonl")
     replies = [e for e in events if e["type"] == "reasoner_reply"]
@@ -72,11 +73,24 @@ class _ChatHandler(BaseHTTPRequestHandler):
     def do_POST(self) -> None:
         self.rfile.read(int(self.headers.get("Content-Length", 0)))
         type(self).requests += 1
-        content = json.dumps({"target_visible": False, "next_action": "turn_left",
-                              "reasoning": "No door in view."})
-        body = json.dumps({"id": "x", "object": "chat.completion", "created": 0, "model": "stub",
-                           "choices": [{"index": 0, "finish_reason": "stop",
-                                        "message": {"role": "assistant", "content": content}}]})
+        content = json.dumps(
+            {"target_visible": False, "next_action": "turn_left", "reasoning": "No door in view."}
+        )
+        body = json.dumps(
+            {
+                "id": "x",
+                "object": "chat.completion",
+                "created": 0,
+                "model": "stub",
+                "choices": [
+                    {
+                        "index": 0,
+                        "finish_reason": "stop",
+                        "message": {"role": "assistant", "content": content},
+                    }
+                ],
+            }
+        )
         data = body.encode()
         self.send_response(200)
         self.send_header("Content-Type", "application/json")
@@ -91,9 +105,12 @@ def test_vlm_every_step_with_a_vlm_server_counts_every_request(tmp_path):
     thread.start()
     try:
         url = f"http://127.0.0.1:{server.server_address[1]}/v1"
-        cfg = RunConfig(agent="vlm-every-step", reasoner="openai",
-                        reasoner_options={"base_url": url, "model": "stub", "timeout_s": 5.0},
-                        agent_config=AgentConfig(max_actions=6))
+        cfg = RunConfig(
+            agent="vlm-every-step",
+            reasoner="openai",
+            reasoner_options={"base_url": url, "model": "stub", "timeout_s": 5.0},
+            agent_config=AgentConfig(max_actions=6),
+        )
         rec = run_episode(get_scenario("smoke-turn-around-v1"), 0, cfg, tmp_path)
     finally:
         server.shutdown()
