@@ -79,6 +79,27 @@ class VlmEveryStepPolicy:
             hints={"last_collision": "front"} if last is not None and last.collided else {},
             image_size=(k.width, k.height),
         )
+        reply = self._ask(state, observation, ctx)
+        next_state = State.NAVIGATE if reply.target_visible else State.SEARCH
+        self._state = next_state
+        action, why = self._map(reply, observation)
+        self._last_actions.append(reply.next_action.value)
+        if action.kind.value == "stop":
+            return Decision(
+                action,
+                state,
+                State.DONE,
+                f"the reasoner said stop: {reply.reasoning}",
+                done=True,
+                claimed_success=True,
+            )
+        self._turned_deg += abs(action.signed_turn_deg)
+        if action.kind.value == "move_forward":
+            self._turned_deg = 0.0
+        return Decision(action, state, next_state, why, data={"next_action": reply.next_action})
+
+    def _ask(self, state: State, observation: Observation, ctx: ReasonerContext) -> Reply:
+        """One request with its ``reasoner_request`` / ``reasoner_reply`` trace events."""
         self._requests += 1
         self._emit({"type": "reasoner_request", "state": state.value, "step": observation.step})
         t0 = time.perf_counter()
@@ -106,23 +127,7 @@ class VlmEveryStepPolicy:
                 "reasoning": reply.reasoning,
             }
         )
-        next_state = State.NAVIGATE if reply.target_visible else State.SEARCH
-        self._state = next_state
-        action, why = self._map(reply, observation)
-        self._last_actions.append(reply.next_action.value)
-        if action.kind.value == "stop":
-            return Decision(
-                action,
-                state,
-                State.DONE,
-                f"the reasoner said stop: {reply.reasoning}",
-                done=True,
-                claimed_success=True,
-            )
-        self._turned_deg += abs(action.signed_turn_deg)
-        if action.kind.value == "move_forward":
-            self._turned_deg = 0.0
-        return Decision(action, state, next_state, why, data={"next_action": reply.next_action})
+        return reply
 
     def _map(self, reply: Reply, observation: Observation) -> tuple[Action, str]:
         sim = self._motion
