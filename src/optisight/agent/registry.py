@@ -71,9 +71,17 @@ class PolicyContext:
 class PathOracle(Protocol):
     """What a privileged policy reads of the scene oracle (world metres)."""
 
-    def shortest_path(self, xy: Any) -> np.ndarray: ...
-    def is_free(self, xy: Any) -> bool: ...
-    def is_success(self, xy: Any) -> bool: ...
+    def shortest_path(self, xy: Any) -> np.ndarray:
+        """``(N, 2)`` waypoints from ``xy`` into the success region (empty: no path)."""
+        ...
+
+    def is_free(self, xy: Any) -> bool:
+        """Whether the robot fits at ``xy``."""
+        ...
+
+    def is_success(self, xy: Any) -> bool:
+        """Whether ``xy`` lies in the success region."""
+        ...
 
 
 @dataclass(frozen=True)
