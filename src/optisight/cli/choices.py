@@ -12,7 +12,7 @@ from optisight.errors import ConfigError
 
 def policy_names() -> tuple[str, ...]:
     """Registered policies (``optisight`` and the baselines)."""
-    from optisight.evaluation.policies import policy_names as registered
+    from optisight.agent.registry import policy_names as registered
 
     return tuple(registered())
 

@@ -52,7 +52,9 @@ class RunConfig:
 
     def resolved(self) -> RunConfig:
         """The config with derived settings filled in (segmentation only for the oracle)."""
-        needs_gt = self.grounder == "sim-semantic" or self.fallback_grounder == "sim-semantic"
+        from optisight.perception.base import backend_is_oracle
+
+        needs_gt = backend_is_oracle(self.grounder) or backend_is_oracle(self.fallback_grounder)
         if self.sim_config.render_segmentation != needs_gt:
             return replace(self, sim_config=replace(self.sim_config, render_segmentation=needs_gt))
         return self

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 from optisight.errors import ConfigError, MissingExtraError
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.records import EpisodeRecord, config_hash
+from optisight.perception.base import backend_is_oracle
 
 if TYPE_CHECKING:
     from optisight.scenarios.scenario import Scenario
@@ -85,7 +86,12 @@ class EpisodeTask:
 
 def error_record(task: EpisodeTask, error: str) -> EpisodeRecord:
     """A record for an episode that produced none (its worker died, its scenario failed)."""
-    cfg = task.config.resolved()
+    cfg = task.config
+    try:
+        cfg = cfg.resolved()
+        oracle = backend_is_oracle(cfg.grounder) or backend_is_oracle(cfg.fallback_grounder)
+    except ConfigError:  # an unknown backend name: the error being recorded says so
+        oracle = False
     identity = cfg.identity()
     return EpisodeRecord(
         scenario_id=task.scenario_id,
@@ -95,7 +101,7 @@ def error_record(task: EpisodeTask, error: str) -> EpisodeRecord:
         config_hash=config_hash(identity),
         agent=cfg.agent,
         grounder=cfg.grounder,
-        grounder_is_oracle=cfg.grounder == "sim-semantic",
+        grounder_is_oracle=oracle,
         reasoner=cfg.reasoner,
         used_vlm=False,
         metrics=None,

@@ -38,11 +38,15 @@ class Grounder(Protocol):
 
     Attributes:
         name: The registry name of the backend.
-        is_oracle: True if the backend reads simulator ground truth.
     """
 
     name: str
-    is_oracle: bool
+
+    @property
+    def is_oracle(self) -> bool:
+        """True if the backend reads simulator ground truth (``sim-semantic``); records and
+        traces ask this, never the backend's name. Wrappers forward their backends' status."""
+        ...
 
     def detect(self, observation: Observation, prompts: Sequence[str]) -> list[Detection]:
         """Detections for any of ``prompts``, best first; ``label`` is the matched prompt."""
@@ -58,8 +62,12 @@ GROUNDERS: dict[str, str] = {
 """Registry: name -> ``module:Class``; each class takes ``(config=None, **kwargs)``."""
 
 
-def make_grounder(name: str, **kwargs: Any) -> Grounder:
-    """Build a grounder by registry name; an unknown name lists the valid ones."""
+def grounder_class(name: str) -> type[Any]:
+    """The backend class registered as ``name`` (imported, not built; no model is loaded).
+
+    Raises:
+        ConfigError: For an unknown name; the message lists the valid ones.
+    """
     try:
         target = GROUNDERS[name]
     except KeyError:
@@ -67,4 +75,19 @@ def make_grounder(name: str, **kwargs: Any) -> Grounder:
             f"unknown grounder {name!r}; choose one of: {', '.join(sorted(GROUNDERS))}"
         ) from None
     module, cls = target.split(":")
-    return getattr(importlib.import_module(module), cls)(**kwargs)  # type: ignore[no-any-return]
+    return getattr(importlib.import_module(module), cls)  # type: ignore[no-any-return]
+
+
+def backend_is_oracle(name: str | None) -> bool:
+    """Whether the backend registered as ``name`` reads ground truth (its class's ``is_oracle``),
+    without building it; ``None`` (no backend) is not an oracle.
+
+    >>> backend_is_oracle("sim-semantic"), backend_is_oracle("depth-geometry")
+    (True, False)
+    """
+    return name is not None and getattr(grounder_class(name), "is_oracle", False) is True
+
+
+def make_grounder(name: str, **kwargs: Any) -> Grounder:
+    """Build a grounder by registry name; an unknown name lists the valid ones."""
+    return grounder_class(name)(**kwargs)  # type: ignore[no-any-return]

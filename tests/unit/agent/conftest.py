@@ -14,8 +14,10 @@ from typing import Any
 
 import pytest
 
+from optisight.agent.base import Decision, State
 from optisight.agent.config import AgentConfig
 from optisight.agent.fsm import OptiSightAgent
+from optisight.agent.handlers import AgentCore
 from optisight.perception.base import DOOR_PROMPTS, make_grounder
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.localization import localize_door
@@ -152,6 +154,20 @@ def make_rig(
     return Rig(agent, grounder, reasoner, events)
 
 
+def make_core(
+    obs: Observation, grounder: Any = None, reasoner: Any = None, **config: Any
+) -> tuple[AgentCore, list[dict[str, Any]]]:
+    """The FSM's shared core for calling one handler directly, with ``obs`` in its map;
+    ``config`` are :class:`AgentConfig` fields. Returns the core and its trace events."""
+    grounder = grounder if grounder is not None else ScriptedGrounder()
+    reasoner = reasoner if reasoner is not None else ScriptedReasoner()
+    core = AgentCore(grounder, reasoner, AgentConfig(**config))
+    events: list[dict[str, Any]] = []
+    core.start("Get out of the room", events.append)
+    core.map.integrate(obs)
+    return core, events
+
+
 def collided_result(obs: Observation, kind: str = "move_forward") -> StepResult:
     """A step result that reports a blocked move, as the MuJoCo simulator does."""
     return StepResult(
@@ -163,6 +179,40 @@ def collided_result(obs: Observation, kind: str = "move_forward") -> StepResult:
     )
 
 
+def run(
+    rig: Rig, sim: Any, obs: Observation, n: int, until: Any = None
+) -> tuple[list[Decision], Any]:
+    """Alternate ``act`` and ``sim.step`` like the episode loop, for at most ``n`` decisions."""
+    decisions: list[Decision] = []
+    last = None
+    for _ in range(n):
+        d = rig.agent.act(obs, last)
+        decisions.append(d)
+        if d.done or (until is not None and until(d)):
+            break
+        if d.action is not None:
+            last = sim.step(d.action)
+            obs = last.observation
+    return decisions, obs
+
+
+def enter_navigate(
+    world: World, scenario: str, pose: Pose, **cfg: Any
+) -> tuple[Rig, MujocoSimulator, Observation]:
+    """An agent that localized the exit from ``pose`` and went through Scan into Navigate."""
+    door = world.door(scenario, pose)
+    sim = world.sim(scenario, pose)
+    rig = make_rig(sim.observe(), **cfg)
+    rig.agent.belief.state, rig.agent.belief.door = State.SCAN, door
+    decisions, obs = run(rig, sim, sim.observe(), 4, until=lambda d: d.next_state is State.NAVIGATE)
+    assert decisions[-1].next_state is State.NAVIGATE
+    if rig.agent.belief.pending:  # a direct plan first restores the camera
+        (d,), obs = run(rig, sim, obs, 1)
+        assert d.action is not None
+        obs = sim.step(d.action).observation
+    return rig, sim, obs
+
+
 @pytest.fixture
 def kit() -> SimpleNamespace:
     """The factories of this folder (test modules cannot import conftest)."""
@@ -171,7 +221,10 @@ def kit() -> SimpleNamespace:
         Grounder=ScriptedGrounder,
         Reasoner=ScriptedReasoner,
         rig=make_rig,
+        core=make_core,
         collided=collided_result,
+        run=run,
+        enter_navigate=enter_navigate,
         WIDTH=WIDTH,
         HEIGHT=HEIGHT,
     )

@@ -172,7 +172,7 @@ def test_env_layer_reads_only_the_mapping_it_is_given() -> None:
 
 
 def test_backend_choices_come_from_the_registries(capsys: pytest.CaptureFixture[str]) -> None:
-    from optisight.evaluation.policies import policy_names
+    from optisight.agent.registry import policy_names
     from optisight.perception.base import GROUNDERS
     from optisight.reasoning.base import REASONERS
     from optisight.sim.registry import SIMULATORS
