@@ -38,9 +38,9 @@ _EXPORTS: dict[str, str] = {
     "make_grounder": "optisight.perception.base",
     "REASONERS": "optisight.reasoning.base",
     "make_reasoner": "optisight.reasoning.base",
-    "POLICIES": "optisight.evaluation.policies",
-    "make_policy": "optisight.evaluation.policies",
-    "policy_names": "optisight.evaluation.policies",
+    "POLICIES": "optisight.agent.registry",
+    "make_policy": "optisight.agent.registry",
+    "policy_names": "optisight.agent.registry",
     # scenarios
     "Scenario": "optisight.scenarios.scenario",
     "Category": "optisight.scenarios.scenario",
@@ -50,7 +50,10 @@ _EXPORTS: dict[str, str] = {
     "get_suite": "optisight.scenarios.suites",
     "all_scenarios": "optisight.scenarios.suites",
     "load_scene": "optisight.scenarios.spec",
-    "load_scenario_file": "optisight.sim.habitat.external",
+    "load_scenario_file": "optisight.scenarios.loading",
+    "resolve_scenario": "optisight.scenarios.loading",
+    "scenario_problems": "optisight.scenarios.loading",
+    "export_scenarios": "optisight.scenarios.loading",
     # reports
     "write_report": "optisight.reports.report",
 }
