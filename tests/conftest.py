@@ -79,5 +79,5 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if _is_listed(item.nodeid, listed):
             item.add_marker(pytest.mark.slow)
         for marker, reason in missing.items():
-            if marker in item.keywords:
+            if item.get_closest_marker(marker) is not None:  # not keywords: they hold folder names
                 item.add_marker(pytest.mark.skip(reason=reason))

@@ -81,3 +81,19 @@ def test_torch_tests_skip_themselves_without_torch(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stdout + done.stderr
     assert "needs torch + transformers" in done.stdout
     assert " passed" not in done.stdout and " skipped" in done.stdout
+
+
+def test_folder_names_do_not_count_as_markers() -> None:
+    """tests/unit/sim/habitat holds tests that need no habitat_sim: only the marker skips."""
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider",
+         "tests/unit/sim/habitat/test_frames.py"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert " passed" in done.stdout and "skipped" not in done.stdout, done.stdout
