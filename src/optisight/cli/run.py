@@ -26,6 +26,7 @@ from optisight.cli.conventions import (
 )
 from optisight.cli.options import add_agent_options, print_config_if_asked, resolve_config
 from optisight.errors import ConfigError
+from optisight.server.settings import DEFAULT_DETECTOR, DEFAULT_SEGMENTER
 
 
 def register(subparsers: Any) -> None:
@@ -50,8 +51,8 @@ def register(subparsers: Any) -> None:
         "(and reasoning when --serve-vlm is given); stopped at the end",
     )
     s.add_argument("--serve-vlm", default="none", help="VLM for the local server (hub id or path)")
-    s.add_argument("--serve-detector", default="IDEA-Research/grounding-dino-tiny")
-    s.add_argument("--serve-segmenter", default="facebook/sam2.1-hiera-tiny")
+    s.add_argument("--serve-detector", default=DEFAULT_DETECTOR)
+    s.add_argument("--serve-segmenter", default=DEFAULT_SEGMENTER)
     s.add_argument("--serve-device", default="auto")
     s.add_argument(
         "--serve-arg",

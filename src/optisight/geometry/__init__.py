@@ -1,4 +1,4 @@
-"""Pinhole camera geometry (pure numpy, layer 0)."""
+"""Pinhole camera geometry and planar polygons (pure numpy, layer 0)."""
 
 from optisight.geometry.camera import (
     T_world_camera_from_pose,
@@ -17,6 +17,7 @@ from optisight.geometry.camera import (
     world_to_pixel,
     wrap_angle,
 )
+from optisight.geometry.polygon import point_in_polygon, points_in_polygon, polygon_area
 
 __all__ = [
     "T_world_camera_from_pose",
@@ -27,6 +28,9 @@ __all__ = [
     "invert_transform",
     "pixel_ray",
     "pixel_to_world",
+    "point_in_polygon",
+    "points_in_polygon",
+    "polygon_area",
     "project",
     "transform_points",
     "unproject",

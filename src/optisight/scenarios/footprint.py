@@ -42,6 +42,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from optisight.geometry.polygon import points_in_polygon
 from optisight.scenarios.spec import OpeningSpec, SceneSpec, WallSpec
 
 ShapeKind = Literal["wall", "object", "glass", "door_leaf"]
@@ -320,26 +321,6 @@ def cell_centers(shape: tuple[int, int], origin_xy: Any, resolution_m: float) ->
     ys = origin_xy[1] + (np.arange(rows) + 0.5) * resolution_m
     gx, gy = np.meshgrid(xs, ys)
     return np.stack([gx.ravel(), gy.ravel()], axis=1)
-
-
-def points_in_polygon(points_xy: Any, polygon: Any) -> np.ndarray:
-    """Vectorized even-odd point-in-polygon test, ``(N, 2) -> (N,) bool``.
-
-    >>> points_in_polygon([[1, 0.5], [3, 0.5]], [(0, 0), (2, 0), (2, 1), (0, 1)]).tolist()
-    [True, False]
-    """
-    pts = np.atleast_2d(np.asarray(points_xy, dtype=float))
-    poly = np.asarray(polygon, dtype=float)
-    x, y = pts[:, 0], pts[:, 1]
-    inside = np.zeros(len(pts), dtype=bool)
-    for (x0, y0), (x1, y1) in zip(poly, np.roll(poly, -1, axis=0), strict=True):
-        crosses = (y0 > y) != (y1 > y)
-        if not crosses.any():
-            continue
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-        inside ^= crosses & (xc > x)
-    return inside
 
 
 def doorway_shapes(spec: SceneSpec, pad_m: float = 0.0) -> list[Shape]:

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from optisight.errors import SceneSpecError
+from optisight.geometry.camera import wrap_angle
 from optisight.scenarios.file_format import (
     SCENARIO_ID_RE,
     Category,
@@ -161,7 +162,7 @@ class Scenario:
             if clearance_m(spec, (x, y)) >= robot_radius_m + 0.02 and spec.start_room.contains(
                 (x, y)
             ):
-                return Pose(x, y, _wrap(yaw))
+                return Pose(x, y, float(wrap_angle(yaw)))
         return self.start
 
     def summary(self) -> dict[str, object]:
@@ -251,7 +252,3 @@ def _plan_scene_cached(plan: RoomPlan, scenario_id: str, seed: int) -> SceneSpec
             f"scenario {scenario_id!r}: plan {plan.name!r} does not make a valid scene "
             f"(seed {seed}): {detail}"
         ) from None
-
-
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi

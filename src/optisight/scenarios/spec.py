@@ -25,6 +25,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from optisight.errors import SceneSpecError
+from optisight.geometry.polygon import point_in_polygon, polygon_area
 
 SCHEMA_VERSION = 1
 
@@ -357,37 +358,6 @@ class SceneSpec(_Spec):
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (round-trips through :func:`scene_from_dict`)."""
         return self.model_dump(mode="json")
-
-
-def polygon_area(poly: Any) -> float:
-    """Signed area of a polygon (positive if counter-clockwise).
-
-    >>> polygon_area([(0, 0), (2, 0), (2, 1), (0, 1)])
-    2.0
-    """
-    p = np.asarray(poly, dtype=float)
-    x, y = p[:, 0], p[:, 1]
-    return float(0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
-
-
-def point_in_polygon(xy: Any, poly: Any) -> bool:
-    """Even-odd point-in-polygon test.
-
-    >>> point_in_polygon((1, 0.5), [(0, 0), (2, 0), (2, 1), (0, 1)])
-    True
-    """
-    x, y = float(xy[0]), float(xy[1])
-    p = np.asarray(poly, dtype=float)
-    inside = False
-    n = len(p)
-    for i in range(n):
-        x0, y0 = p[i]
-        x1, y1 = p[(i + 1) % n]
-        if (y0 > y) != (y1 > y):
-            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-            if xc > x:
-                inside = not inside
-    return inside
 
 
 def scene_from_dict(data: Any) -> SceneSpec:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from optisight.errors import MissingExtraError
+from optisight.server.settings import DEFAULT_DETECTOR, DEFAULT_SEGMENTER
 from optisight.types import Detection, Observation
 
 
@@ -39,8 +40,8 @@ class GroundedSamConfig:
         threads: torch CPU threads; ``None`` keeps torch's default.
     """
 
-    detector: str | None = "IDEA-Research/grounding-dino-tiny"
-    segmenter: str | None = "facebook/sam2.1-hiera-tiny"
+    detector: str | None = DEFAULT_DETECTOR
+    segmenter: str | None = DEFAULT_SEGMENTER
     sam3: str | None = None
     box_threshold: float = 0.3
     text_threshold: float = 0.25

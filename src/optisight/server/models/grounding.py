@@ -38,6 +38,7 @@ from optisight.server.runtime import (
     resolve_device,
     resolve_dtype,
 )
+from optisight.server.settings import DEFAULT_DETECTOR, DEFAULT_SEGMENTER
 
 logger = logging.getLogger(__name__)
 
@@ -58,8 +59,8 @@ class GroundingModelsConfig:
         mask_threshold: SAM 3 mask logit threshold (probability).
     """
 
-    detector: str | None = "IDEA-Research/grounding-dino-tiny"
-    segmenter: str | None = "facebook/sam2.1-hiera-tiny"
+    detector: str | None = DEFAULT_DETECTOR
+    segmenter: str | None = DEFAULT_SEGMENTER
     sam3: str | None = None
     device: str = "auto"
     dtype: str = "auto"

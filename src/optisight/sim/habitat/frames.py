@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from optisight.geometry.camera import wrap_angle
 from optisight.types import Pose
 
 R_HAB_OURS = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -47,10 +48,6 @@ R_HCAM_CV = np.diag([1.0, -1.0, -1.0])
 
 _YAW_OFFSET_RAD = math.pi / 2.0
 """Our yaw of Habitat's identity heading (-Z_hab is our +Y)."""
-
-
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 # ---- points -------------------------------------------------------------------------------
@@ -161,7 +158,7 @@ def habitat_quat_to_yaw(q_hab: Any) -> float:
     """
     forward_hab = quat_to_matrix(q_hab) @ np.array([0.0, 0.0, -1.0])
     fx, fy = forward_hab[0], -forward_hab[2]
-    return _wrap(math.atan2(fy, fx))
+    return float(wrap_angle(math.atan2(fy, fx)))
 
 
 def pose_to_habitat(pose: Pose, floor_height_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
