@@ -9,23 +9,33 @@ BIN := $(VENV)/bin
 PIP := $(BIN)/python -m pip
 TORCH_PINS := torch==2.14.1 torchvision==0.29.1
 SYS_PKGS := libegl1 libgl1-mesa-dri
+TEST_SYS_PKGS := chromium
 OUT ?= outputs/demo
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test test-fast lint typecheck sysdeps clean
+.PHONY: demo test test-fast lint typecheck sysdeps test-sysdeps clean
 
-sysdeps:
-	@if ! dpkg -s $(SYS_PKGS) >/dev/null 2>&1; then \
+# $(call need_pkgs,PACKAGES,WHY): install Debian packages as root, else print the command
+define need_pkgs
+	@if ! dpkg -s $(1) >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = "0" ]; then \
-	    echo "installing $(SYS_PKGS) for headless rendering"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(SYS_PKGS); \
+	    echo "installing $(1) for $(2)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(1); \
 	  else \
-	    echo "Headless rendering needs system packages. Run:"; \
-	    echo "  sudo apt-get update && sudo apt-get install -y $(SYS_PKGS)"; \
+	    echo "$(2) needs system packages. Run:"; \
+	    echo "  sudo apt-get update && sudo apt-get install -y $(1)"; \
 	    exit 1; \
 	  fi; \
 	fi
+endef
+
+sysdeps:
+	$(call need_pkgs,$(SYS_PKGS),headless rendering)
+
+# chromium: the system browser the HTML-report test drives through Playwright
+test-sysdeps: sysdeps
+	$(call need_pkgs,$(TEST_SYS_PKGS),the browser test of the HTML report)
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -37,13 +47,13 @@ $(VENV)/.core: pyproject.toml | $(BIN)/python
 
 $(VENV)/.test: pyproject.toml | $(BIN)/python
 	$(PIP) install -q $(TORCH_PINS)
-	$(PIP) install -q -e '.[dev,server,ray,habitat,video]'
+	$(PIP) install -q -e '.[dev,server,ray,habitat,video,gym,viz]'
 	@touch $@ $(VENV)/.core
 
 demo: sysdeps $(VENV)/.core
 	$(BIN)/optisight demo --out $(OUT)
 
-test: sysdeps $(VENV)/.test
+test: test-sysdeps $(VENV)/.test
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 # Leaves out the tests marked slow (listed in tests/slow_tests.txt: measured over ~10 s).
