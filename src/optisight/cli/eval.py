@@ -89,20 +89,30 @@ def _eval(args: argparse.Namespace) -> int:
 
         hook = episode_artefacts
     workers = args.workers or os.cpu_count() or 1
-    records = run_suite(
-        scenarios,
-        args.runs,
-        cfg,
-        args.out,
-        workers=workers,
-        executor=args.executor,
-        ray_address=args.ray_address,
-        progress=not args.no_progress,
-        suite_name=None if args.scenario else suite_name,
-        retry_errors=args.retry_errors,
-        force_new=args.force_new,
-        on_episode_end=hook,
-    )
+    progress = None
+    if not args.no_progress:
+        from optisight.cli.progress import EvalProgress
+
+        progress = EvalProgress(len(scenarios) * args.runs)
+    try:
+        records = run_suite(
+            scenarios,
+            args.runs,
+            cfg,
+            args.out,
+            workers=workers,
+            executor=args.executor,
+            ray_address=args.ray_address,
+            progress=False,
+            suite_name=None if args.scenario else suite_name,
+            retry_errors=args.retry_errors,
+            force_new=args.force_new,
+            on_episode_end=hook,
+            on_progress=progress,
+        )
+    finally:
+        if progress is not None:
+            progress.close()
     s = summarize(records)
     o = s.overall
     rate = o.success_rate_pct

@@ -72,6 +72,7 @@ def load_scenario(ref: str, allow_any_path: bool = False) -> Any:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from optisight.cli.progress import RunProgress
     from optisight.evaluation.runner import EpisodeHooks, run_episode
     from optisight.reports.episode import episode_artefacts
     from optisight.reports.video import VideoRecorder
@@ -86,7 +87,7 @@ def _run(args: argparse.Namespace) -> int:
         raise ConfigError("run needs --scenario ID (or --config DIR/metrics.json) and --out DIR")
     scenario = load_scenario(scenario_ref, args.allow_any_path)
     video = VideoRecorder() if args.video else None
-    progress = None if args.no_progress else _Progress()
+    progress = None if args.no_progress else RunProgress()
 
     def on_step(obs: Any, decision: Any, result: Any, overlay: dict[str, Any]) -> None:
         if progress is not None:
@@ -151,22 +152,3 @@ def _with_local_server(args: argparse.Namespace, cfg: Any, stack: contextlib.Exi
         changes["reasoner"] = "openai"
         changes["reasoner_options"] = {**cfg.reasoner_options, "base_url": f"{server.url}/v1"}
     return replace(cfg, **changes)
-
-
-class _Progress:
-    """One status line on stderr: state, step, collisions."""
-
-    def __init__(self) -> None:
-        self.collisions = 0
-
-    def __call__(self, decision: Any, result: Any) -> None:
-        self.collisions += int(result.collided)
-        obs = result.observation
-        sys.stderr.write(
-            f"\r{decision.state.value:>8}  step {obs.step:4d}  t={obs.time_s:6.1f}s  "
-            f"collisions {self.collisions}   "
-        )
-        sys.stderr.flush()
-
-    def end(self) -> None:
-        sys.stderr.write("\n")

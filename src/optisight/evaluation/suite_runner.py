@@ -21,7 +21,7 @@ import logging
 import os
 import shutil
 import sys
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -199,6 +199,7 @@ def run_suite(
     retry_errors: bool = False,
     force_new: bool = False,
     on_episode_end: ArtefactHook | None = None,
+    on_progress: Callable[[EpisodeRecord, bool], None] | None = None,
 ) -> list[EpisodeRecord]:
     """Run every ``(scenario, seed)`` episode and return the records of all of them.
 
@@ -217,6 +218,8 @@ def run_suite(
         force_new: Move an existing evaluation in ``out_dir`` aside instead of resuming it.
         on_episode_end: Artefact hook for every episode (e.g.
             :func:`optisight.reports.episode.episode_artefacts`).
+        on_progress: Called with ``(record, resumed)``: first for every episode kept from an
+            earlier attempt (``resumed=True``), then as each new episode finishes.
 
     Returns:
         The latest record of every requested episode, in scenario then seed order (previous
@@ -260,6 +263,10 @@ def run_suite(
     bar = _progress(progress, n_total, n_skip)
     successes = sum(_succeeded(latest[k]) for k in kept)
     finished = n_skip
+    if on_progress is not None:
+        for sc, seed in wanted:
+            if (sc.id, seed) in kept:
+                on_progress(latest[(sc.id, seed)], True)
 
     with results_path.open("a", encoding="utf-8") as fh:
 
@@ -273,6 +280,8 @@ def run_suite(
             if bar is not None:
                 bar.set_postfix_str(f"success {successes}/{finished}", refresh=False)
                 bar.update(1)
+            if on_progress is not None:
+                on_progress(record, False)
 
         try:
             if todo:
