@@ -3,6 +3,7 @@
     optisight eval --suite paper24 --runs 10 --out DIR [--workers N] [--executor local|ray]
                    [--ray-address A] [--scenario ID|FILE ...] [--scenario-dir DIR]
                    [--retry-errors] [--force-new]
+                   [--rerun-dir DIR [--rerun-episodes ID:SEED,...]] [--no-progress]
                    [agent options: --agent --grounder --reasoner --vlm-url --vlm-model --sim
                     --width --height ...]
 
@@ -55,6 +56,10 @@ def register(subparsers: Any) -> None:
                    help="move a previous evaluation in --out aside and start over")
     add_progress_option(p, "no progress bar")
     add_strict_option(p, "exit with 3 when any episode is not a success")
+    p.add_argument("--rerun-dir", type=Path, default=None, metavar="DIR",
+                   help="write Rerun recordings of chosen episodes into DIR (needs the viz extra)")
+    p.add_argument("--rerun-episodes", default=None, metavar="ID:SEED,...",
+                   help="episodes to record with --rerun-dir (default: those that failed)")
     p.add_argument("--no-artefacts", action="store_true",
                    help="skip the per-episode trajectory.png (faster)")
     add_agent_options(p)
@@ -89,6 +94,7 @@ def _eval(args: argparse.Namespace) -> int:
 
         hook = episode_artefacts
     workers = args.workers or os.cpu_count() or 1
+    rerun_wanted = _rerun_wanted(args, scenarios)  # checked before the long part
     progress = None
     if not args.no_progress:
         from optisight.cli.progress import EvalProgress
@@ -113,6 +119,8 @@ def _eval(args: argparse.Namespace) -> int:
     finally:
         if progress is not None:
             progress.close()
+    if args.rerun_dir is not None:
+        _record_rerun(args, scenarios, cfg, records, rerun_wanted)
     s = summarize(records)
     o = s.overall
     rate = o.success_rate_pct
@@ -137,3 +145,41 @@ def _eval(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     return strict_code(args, unsuccessful=any(
         r.metrics is None or not r.metrics.success for r in records))
+
+
+def _rerun_wanted(args: argparse.Namespace, scenarios: list[Any]) -> list[tuple[str, int]] | None:
+    if args.rerun_episodes and args.rerun_dir is None:
+        raise ConfigError("--rerun-episodes needs --rerun-dir DIR (where to write them)")
+    if args.rerun_dir is None:
+        return None
+    from optisight.viz import import_rerun
+    from optisight.viz.episodes import parse_episode_list
+
+    import_rerun()  # a missing extra stops here, not after the evaluation
+    if not args.rerun_episodes:
+        return None
+    wanted = parse_episode_list(args.rerun_episodes)
+    seeds = {sc.id: set(sc.seeds[: args.runs]) for sc in scenarios}
+    bad = [f"{sid}:{seed}" for sid, seed in wanted if seed not in seeds.get(sid, ())]
+    if bad:
+        raise ConfigError(f"--rerun-episodes: not part of this evaluation: {', '.join(bad)}")
+    return wanted
+
+
+def _record_rerun(
+    args: argparse.Namespace,
+    scenarios: list[Any],
+    cfg: Any,
+    records: Any,
+    wanted: list[tuple[str, int]] | None,
+) -> None:
+    from optisight.viz.episodes import choose_episodes, open_hint, record_episodes
+
+    by_id = {sc.id: sc for sc in scenarios}
+    chosen = [(by_id[sid], seed) for sid, seed in choose_episodes(records, wanted)]
+    for path in record_episodes(chosen, cfg, args.rerun_dir, records):
+        print(f"rerun: {path}")
+    if chosen:
+        print(open_hint(args.rerun_dir / "FILE.rrd"))
+    else:
+        print("rerun: every episode succeeded; name episodes with --rerun-episodes ID:SEED")

@@ -2,11 +2,12 @@
 
     optisight run --scenario ID [--seed N] [--grounder NAME] [--reasoner NAME]
                   [--vlm-url URL --vlm-model NAME] [--serve ...] --out DIR [--video]
+                  [--rerun FILE.rrd] [--rerun-spawn]
 
 Writes ``trace.jsonl``, ``metrics.json`` (scenario id, seed, the full resolved config),
-``trajectory.png``, ``scenario.json`` and, with ``--video``, ``episode.mp4``. ``--scenario``
-also takes the path of a scenario file (``optisight scenarios export``; external Habitat scenes,
-see docs/habitat.md).
+``trajectory.png``, ``scenario.json``, with ``--video``, ``episode.mp4`` and, with ``--rerun``, a
+Rerun recording (see :mod:`optisight.viz`). ``--scenario`` also takes the path of a scenario
+file (``optisight scenarios export``; external Habitat scenes, see docs/habitat.md).
 """
 
 from __future__ import annotations
@@ -42,6 +43,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--video", action="store_true", help="also write episode.mp4")
     add_progress_option(p, "no progress line on stderr")
     add_strict_option(p, "exit with 3 when the episode is not a success")
+    p.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd",
+                   help="also write a Rerun recording of every step (needs the viz extra)")
+    p.add_argument("--rerun-spawn", action="store_true",
+                   help="open a live Rerun viewer when a display is available (implies --rerun, "
+                   "default file OUT/episode.rrd)")
     s = p.add_argument_group("local perception server (--serve)")
     s.add_argument(
         "--serve",
@@ -102,12 +108,22 @@ def _run(args: argparse.Namespace) -> int:
         return artefacts
 
     args.out.mkdir(parents=True, exist_ok=True)
+    hooks = EpisodeHooks(on_step, on_end)
+    recorder = None
+    if args.rerun is not None or args.rerun_spawn:
+        from optisight.viz.recording import RerunRecorder
+
+        recorder = RerunRecorder(args.rerun or args.out / "episode.rrd",
+                                 f"{scenario.id} seed {seed}", spawn=args.rerun_spawn)
+        hooks = recorder.hooks(hooks)
     with contextlib.ExitStack() as stack:
         if args.serve:
             cfg = _with_local_server(args, cfg, stack)
-        record = run_episode(scenario, seed, cfg, args.out, EpisodeHooks(on_step, on_end))
+        record = run_episode(scenario, seed, cfg, args.out, hooks)
     if progress is not None:
         progress.end()
+    if recorder is not None:
+        _report_recording(recorder, args.rerun_spawn)
     m = record.metrics
     if record.error:
         print(record.error, file=sys.stderr)
@@ -127,6 +143,20 @@ def _run(args: argparse.Namespace) -> int:
     if record.error:
         return EXIT_FAILED  # the episode crashed: its record says where
     return strict_code(args, unsuccessful=not m.success)
+
+
+def _report_recording(recorder: Any, spawn: bool) -> None:
+    from optisight.viz.episodes import open_hint
+
+    recorder.close()
+    if recorder.failed:
+        print(f"rerun: recording stopped early ({recorder.failed})", file=sys.stderr)
+    if recorder.spawned:
+        print(f"rerun: streamed to the viewer and written to {recorder.path}")
+        return
+    if spawn:
+        print("rerun: no display for a viewer here; the recording is written instead")
+    print(f"rerun: {recorder.path}; {open_hint(recorder.path)}")
 
 
 def _with_local_server(args: argparse.Namespace, cfg: Any, stack: contextlib.ExitStack) -> Any:

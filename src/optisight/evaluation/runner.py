@@ -51,10 +51,13 @@ class EpisodeHooks:
             detections, waypoints and target for drawing).
         on_end: Called once with (record, trace events, output folder) to write artefacts;
             returns a mapping of artefact name -> path relative to the folder.
+        on_start: Called once after the policy's reset with (simulator, policy), for observers
+            that read live state (the true pose, the policy's map); they must not change it.
     """
 
     on_step: Callable[[Observation, Decision, StepResult, dict[str, Any]], None] | None = None
     on_end: Callable[[EpisodeRecord, list[dict[str, Any]], Path], dict[str, str]] | None = None
+    on_start: Callable[[Simulator, Policy], None] | None = None
 
 
 def make_oracle(scenario: Scenario, seed: int, sim: Simulator) -> MetricsOracle:
@@ -133,6 +136,8 @@ def run_episode(
             }
         )
         policy.reset(obs, scenario.instruction, trace)
+        if hooks.on_start is not None:
+            hooks.on_start(sim, policy)
         outcome = _loop(sim, policy, obs, scenario, cfg, trace, hooks)
     except ConfigError:
         trace.close()
