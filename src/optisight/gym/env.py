@@ -88,7 +88,8 @@ class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
     """Get out of the room, as a Gymnasium environment (id ``optisight/ExitRoom-v1``).
 
     Args:
-        suite: Draw each episode's scenario from this suite (``paper24``, ``smoke`` ...).
+        suite: Draw each episode's scenario from this suite (``paper24``, ``smoke`` ...);
+            ``paper24`` when neither ``suite`` nor ``scenario`` is given.
         scenario: Or use one scenario: a :class:`Scenario`, an id or a scenario file path.
         sensors: Sensor profile (``ideal``; more where the simulator offers them).
         sim: Simulator backend name.
