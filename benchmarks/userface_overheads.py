@@ -5,7 +5,8 @@
 Prints one JSON object:
 
 * ``env_random_steps_per_s``: random-policy steps per second through ``ExitRoomEnv`` at the
-  evaluation's 320x240 (simulator, oracle geodesic and reward included);
+  evaluation's 320x240 (simulator, oracle geodesic and reward included), resets excluded;
+  ``env_reset_s``: mean time of a reset (scene build, oracle), over ``env_resets`` resets;
 * ``episode_wall_s`` / ``episode_with_rerun_wall_s``: the default pipeline's episode without
   and with the Rerun recorder, and ``rrd_bytes``, the recording's size;
 * ``html_report_s`` / ``html_bytes``: ``report.html`` of a one-episode evaluation folder.
@@ -21,20 +22,30 @@ from pathlib import Path
 from typing import Any
 
 
-def _env_rate(scenario: str, steps: int) -> float:
+def _env_rate(scenario: str, steps: int) -> dict[str, float]:
     from optisight.gym.env import ExitRoomEnv
 
     env = ExitRoomEnv(scenario=scenario, max_steps=steps + 1)
     env.reset(seed=0)
     env.action_space.seed(0)
-    t0 = time.perf_counter()
+    step_s = reset_s = 0.0
+    resets = 0
     for _ in range(steps):
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        action = env.action_space.sample()
+        t0 = time.perf_counter()
+        _, _, term, trunc, _ = env.step(action)
+        t1 = time.perf_counter()
+        step_s += t1 - t0
         if term or trunc:
             env.reset()
-    rate = steps / (time.perf_counter() - t0)
+            reset_s += time.perf_counter() - t1
+            resets += 1
     env.close()
-    return rate
+    return {
+        "env_random_steps_per_s": round(steps / step_s, 1),
+        "env_reset_s": round(reset_s / max(resets, 1), 3),
+        "env_resets": resets,
+    }
 
 
 def _episodes(scenario_id: str, seed: int, tmp: Path) -> dict[str, Any]:
@@ -78,7 +89,7 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=100)
     a = p.parse_args()
     out: dict[str, Any] = {"scenario": a.scenario, "seed": a.seed}
-    out["env_random_steps_per_s"] = round(_env_rate(a.scenario, a.steps), 1)
+    out.update(_env_rate(a.scenario, a.steps))
     with tempfile.TemporaryDirectory() as tmp:
         out.update(_episodes(a.scenario, a.seed, Path(tmp)))
     print(json.dumps(out, indent=2))

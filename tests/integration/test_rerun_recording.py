@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import sys
 from collections import defaultdict
@@ -9,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from PIL import Image
 
 from optisight.cli.main import main
 from optisight.errors import ConfigError, MissingExtraError
@@ -60,8 +62,10 @@ def test_run_rerun_records_every_step_on_one_timeline(
 
     data = _read(rrd)
     assert sorted(set(data["/camera/rgb"]["step"])) == list(range(steps + 1))
-    fmt = data["/camera/rgb"]["Image:format"][0][0]
-    assert (fmt["width"], fmt["height"]) == (64, 48)
+    jpeg = data["/camera/rgb"]["EncodedImage:blob"][0][0]
+    assert Image.open(io.BytesIO(bytes(jpeg))).size == (64, 48)
+    depth_fmt = data["/camera/depth"]["DepthImage:format"][0][0]
+    assert (depth_fmt["width"], depth_fmt["height"]) == (64, 48)
     for entity in ("/camera/depth", "/camera/rgb/masks", "/world/camera", "/world/points",
                    "/world/camera/image", "/topdown/map/structure", "/world/trajectory/true",
                    "/topdown/trajectory/estimated", "/world/trajectory/estimated"):

@@ -6,7 +6,7 @@ Entity layout (all on the ``step`` timeline)::
     camera/rgb               the head camera image
     camera/rgb/detections    boxes labelled with set-of-marks numbers "[k] label score"
     camera/rgb/masks         instance masks as a segmentation image (mark k = class id k)
-    camera/depth             z-depth in metres
+    camera/depth             z-depth (stored in millimetres, shown in metres; 0 = no return)
     world/...                3D, z up: camera (pinhole frustum + image), lifted points,
                              trajectories (estimated, true), plan, collisions
     topdown/...              the same from above in 2D (x right, y up): obstacle map cells,
@@ -30,6 +30,9 @@ POINT_STRIDE_PX = 4
 MAX_POINT_DEPTH_M = 8.0
 """Lifted points beyond this depth are left out (far walls clutter the 3D view)."""
 
+JPEG_QUALITY = 85
+"""JPEG quality of the logged camera images (raw frames would make recordings ~10x larger)."""
+
 MAP_COLOURS = {"structure": (90, 90, 90), "obstacle": (200, 60, 40)}
 """Top-down colour of the obstacle map's cell classes."""
 
@@ -46,8 +49,8 @@ def marks(detections: Sequence[Detection]) -> list[str]:
 
 
 def log_camera(rr: Any, rec: Any, obs: Observation, detections: Sequence[Detection]) -> None:
-    """RGB, detections (boxes + marks), masks and depth of one observation."""
-    rec.log("camera/rgb", rr.Image(obs.rgb))
+    """RGB (JPEG), detections (boxes + marks), masks and depth (millimetres) of one observation."""
+    rec.log("camera/rgb", rr.Image(obs.rgb).compress(jpeg_quality=JPEG_QUALITY))
     if detections:
         rec.log(
             "camera/rgb/detections",
@@ -60,13 +63,14 @@ def log_camera(rr: Any, rec: Any, obs: Observation, detections: Sequence[Detecti
         )
     else:
         rec.log("camera/rgb/detections", rr.Clear(recursive=False))
-    seg = np.zeros(obs.depth_m.shape, dtype=np.uint16)
-    for k, d in enumerate(detections, start=1):
+    seg = np.zeros(obs.depth_m.shape, dtype=np.uint8)
+    for k, d in enumerate(detections[:255], start=1):
         if d.mask is not None and d.mask.shape == seg.shape:
             seg[d.mask & (seg == 0)] = k
     rec.log("camera/rgb/masks", rr.SegmentationImage(seg, opacity=0.45))
-    depth = np.where(np.isfinite(obs.depth_m), obs.depth_m, 0.0).astype(np.float32)
-    rec.log("camera/depth", rr.DepthImage(depth, meter=1.0))
+    depth_mm = np.where(np.isfinite(obs.depth_m), obs.depth_m * 1000.0, 0.0)
+    depth_mm = np.clip(np.rint(depth_mm), 0, np.iinfo(np.uint16).max).astype(np.uint16)
+    rec.log("camera/depth", rr.DepthImage(depth_mm, meter=1000.0))
 
 
 def log_camera_3d(rr: Any, rec: Any, obs: Observation) -> None:
@@ -85,7 +89,7 @@ def log_camera_3d(rr: Any, rec: Any, obs: Observation) -> None:
             image_plane_distance=0.4,
         ),
     )
-    rec.log("world/camera/image", rr.Image(obs.rgb))
+    rec.log("world/camera/image", rr.Image(obs.rgb).compress(jpeg_quality=JPEG_QUALITY))
     pts, valid = unproject_depth(k, obs.depth_m, stride=POINT_STRIDE_PX)
     sub_depth_m = np.asarray(obs.depth_m)[::POINT_STRIDE_PX, ::POINT_STRIDE_PX]
     near = valid & (sub_depth_m < MAX_POINT_DEPTH_M)
