@@ -26,7 +26,7 @@ from optisight.gym.env import ExitRoomEnv  # noqa: E402
 from optisight.gym.reward import RewardConfig  # noqa: E402
 from optisight.types import Action, ActionKind  # noqa: E402
 
-SMALL = replace(EVAL_SIM_CONFIG, width=64, height=48)
+SMALL = replace(EVAL_SIM_CONFIG, width=64, height=48, render_segmentation=False)
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -83,6 +83,23 @@ def test_reward_is_geodesic_progress_minus_costs() -> None:
     gain = info0["geodesic_to_exit_m"] - info1["geodesic_to_exit_m"]
     assert gain > 0.1
     assert reward == pytest.approx(gain - 2.0 * info1["collided"])
+    env.close()
+
+
+def test_oracle_grounder_needs_the_segmentation_pass() -> None:
+    env = ExitRoomEnv(scenario="smoke-turn-around-v1", sim_config=SMALL)
+    oracle = replace(RunConfig(), grounder="sim-semantic")
+    assert not env.sim_config.render_segmentation
+    with pytest.raises(ConfigError, match="render_segmentation=True"):
+        GymPolicyAdapter(env, oracle)
+    env = ExitRoomEnv(scenario="smoke-turn-around-v1",
+                      sim_config=replace(SMALL, render_segmentation=True))
+    env.reset(seed=0)
+    agent = GymPolicyAdapter(env, oracle)
+    agent.reset()
+    assert env.observation.ground_truth is not None
+    assert decode_action(agent.act()).kind in ActionKind
+    agent.close()
     env.close()
 
 

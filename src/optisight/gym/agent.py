@@ -37,6 +37,11 @@ class GymPolicyAdapter:
             raise ConfigError(f"GymPolicyAdapter needs an ExitRoomEnv, got {type(base).__name__}")
         self.env = base
         self.config = (config or RunConfig()).resolved()
+        if self.config.sim_config.render_segmentation and not base.sim_config.render_segmentation:
+            raise ConfigError(
+                f"grounder {self.config.grounder!r} reads the ground-truth segmentation; make the "
+                "env with sim_config=dataclasses.replace(EVAL_SIM_CONFIG, render_segmentation=True)"
+            )
         self.policy: Policy | None = None
         self.last_decision: Decision | None = None
         self._last: StepResult | None = None

@@ -35,6 +35,10 @@ from optisight.types import ActionKind, Observation, StepResult
 
 log = logging.getLogger(__name__)
 
+DEFAULT_SIM_CONFIG = replace(EVAL_SIM_CONFIG, render_segmentation=False)
+"""The evaluation's 320x240 camera, without the ground-truth segmentation pass (faster; pass
+``render_segmentation=True`` for an agent with the ``sim-semantic`` oracle grounder)."""
+
 SENSOR_PROFILES: tuple[str, ...] = ("ideal",)
 """Sensor profiles this build's simulator offers when its config has no ``sensors`` field."""
 
@@ -93,7 +97,7 @@ class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
         scenario: Or use one scenario: a :class:`Scenario`, an id or a scenario file path.
         sensors: Sensor profile (``ideal``; more where the simulator offers them).
         sim: Simulator backend name.
-        sim_config: Robot/camera settings (default: the evaluation's 320x240).
+        sim_config: Robot/camera settings (default :data:`DEFAULT_SIM_CONFIG`).
         reward: Reward weights (see :mod:`optisight.gym.reward`).
         max_steps: Truncate after this many actions (default: the scenario's step budget).
         render_mode: ``None`` or ``"rgb_array"`` (the camera image).
@@ -125,7 +129,7 @@ class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
             raise ConfigError(f"max_steps must be positive, got {max_steps}")
         self.scenarios = resolve_scenarios(suite, scenario)
         self.sim_name = sim
-        self.sim_config = sim_config_with_sensors(sim_config or EVAL_SIM_CONFIG, sensors)
+        self.sim_config = sim_config_with_sensors(sim_config or DEFAULT_SIM_CONFIG, sensors)
         self.reward_config = reward or RewardConfig()
         self.max_steps = max_steps
         self.render_mode = render_mode
