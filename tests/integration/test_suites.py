@@ -143,6 +143,6 @@ def test_cli_info_json(capsys: pytest.CaptureFixture[str]) -> None:
     import mujoco
 
     assert info["mujoco"] == mujoco.__version__ and info["optisight"]
-    assert set(info["extras"]) == {"server", "ray", "habitat"}
+    assert set(info["extras"]) == {"server", "ray", "habitat", "gym", "viz"}
     assert info["modules"]["habitat_sim"]["installed"] in (True, False)
     assert info["renderer"]["ok"] in (True, False)

@@ -19,10 +19,12 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "server": ("fastapi", "uvicorn", "transformers", "torch"),
     "ray": ("ray",),
     "habitat": ("habitat_sim", "trimesh"),
+    "gym": ("gymnasium",),
+    "viz": ("rerun",),
 }
 """Extra name -> the top-level modules it provides."""
 
-_DISTRIBUTIONS = {"habitat_sim": "habitat-sim"}
+_DISTRIBUTIONS = {"habitat_sim": "habitat-sim", "rerun": "rerun-sdk"}
 
 
 def register(subparsers: Any) -> None:

@@ -32,6 +32,7 @@ from optisight.reports.html_episode import (
     media_html,
     timeline_svg,
 )
+from optisight.reports.provenance import SUCCESS_DEFINITION, provenance
 from optisight.reports.tables import Table, category_table, format_value, scenario_table
 
 log = logging.getLogger(__name__)
@@ -76,20 +77,22 @@ def table_html(table: Table, css_class: str = "paper") -> str:
 
 
 def _header(info: dict[str, Any] | None, records: list[EpisodeRecord], s: EvaluationSummary) -> str:
-    cfg = (info or {}).get("config") or records[0].config
+    prov = provenance(records)
     o = s.overall
     rate = o.success_rate_pct
     ci = f" ± {rate.half_width:.1f}" if rate.half_width is not None else ""
-    oracle = " (ORACLE: reads ground truth)" if cfg.get("grounder") == "sim-semantic" else ""
     spl = o.metrics["spl"].mean
     return (
-        "<h1>OptiSight evaluation report</h1><ul>"
+        "<h1>OptiSight evaluation report</h1>"
+        f"<p><b>What ran</b>: {esc(prov.line())}.</p><ul>"
         f"<li>suite <code>{esc((info or {}).get('suite') or 'custom')}</code>, config hash "
         f"<code>{esc((info or {}).get('config_hash', records[0].config_hash))}</code></li>"
-        f"<li>agent <code>{esc(cfg.get('agent'))}</code>, grounder "
-        f"<code>{esc(cfg.get('grounder'))}</code>{oracle}, reasoner "
-        f"<code>{esc(cfg.get('reasoner'))}</code>, simulator <code>{esc(cfg.get('sim'))}</code>"
-        f"</li><li>{o.n_scenarios} scenarios, {o.n_runs} episodes, {o.n_errors} crashed</li>"
+        f"<li>agent <code>{esc('/'.join(prov.agents))}</code>, grounder "
+        f"<code>{esc('/'.join(prov.grounders))}</code>, reasoner "
+        f"<code>{esc('/'.join(prov.reasoners))}</code>, simulator "
+        f"<code>{esc('/'.join(prov.simulator))}</code></li>"
+        f"<li>{o.n_scenarios} scenarios, {o.n_runs} episodes, {o.n_errors} crashed</li>"
+        f"<li>{esc(SUCCESS_DEFINITION)}</li>"
         f"</ul><p><b>Overall</b>: Mission Success {o.mission_successes}/{o.n_scenarios}; "
         f"success rate {rate.mean or 0.0:.1f}%{ci} (95 % CI across scenarios); SPL "
         f"{'N/A' if spl is None else f'{spl:.2f}'}. Outcomes: "
