@@ -67,8 +67,15 @@ def _episodes(scenario_id: str, seed: int, tmp: Path) -> dict[str, Any]:
     with_rerun = time.perf_counter() - t0
     from optisight.reports.episode import episode_artefacts
 
-    run_suite([scenario], [seed], cfg, tmp / "eval", workers=1, progress=False,
-              on_episode_end=episode_artefacts)
+    run_suite(
+        [scenario],
+        [seed],
+        cfg,
+        tmp / "eval",
+        workers=1,
+        progress=False,
+        on_episode_end=episode_artefacts,
+    )
     t0 = time.perf_counter()
     page = write_html_report(tmp / "eval")
     html_s = time.perf_counter() - t0

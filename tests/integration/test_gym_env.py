@@ -92,8 +92,9 @@ def test_oracle_grounder_needs_the_segmentation_pass() -> None:
     assert not env.sim_config.render_segmentation
     with pytest.raises(ConfigError, match="render_segmentation=True"):
         GymPolicyAdapter(env, oracle)
-    env = ExitRoomEnv(scenario="smoke-turn-around-v1",
-                      sim_config=replace(SMALL, render_segmentation=True))
+    env = ExitRoomEnv(
+        scenario="smoke-turn-around-v1", sim_config=replace(SMALL, render_segmentation=True)
+    )
     env.reset(seed=0)
     agent = GymPolicyAdapter(env, oracle)
     agent.reset()
@@ -157,8 +158,20 @@ def test_agent_through_the_env_matches_optisight_run(tmp_path: Path) -> None:
     scenario, seed = "smoke-single-obstacle-v1", 1
     cfg = replace(RunConfig(), sim_config=replace(EVAL_SIM_CONFIG, width=128, height=96))
     in_env = _agent_metrics_in_env(scenario, seed, cfg)
-    args = ["run", "--scenario", scenario, "--seed", str(seed), "--out", str(tmp_path),
-            "--quiet", "--width", "128", "--height", "96"]
+    args = [
+        "run",
+        "--scenario",
+        scenario,
+        "--seed",
+        str(seed),
+        "--out",
+        str(tmp_path),
+        "--quiet",
+        "--width",
+        "128",
+        "--height",
+        "96",
+    ]
     assert main(args) == 0
     ran = json.loads((tmp_path / "metrics.json").read_text())["metrics"]
     for m in (in_env, ran):

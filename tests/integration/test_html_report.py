@@ -14,8 +14,14 @@ from optisight.evaluation.suite_runner import episode_dir, load_records
 playwright_api = pytest.importorskip("playwright.sync_api")
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
 ]
 ARTEFACTS = Path(__file__).resolve().parents[2] / "outputs" / "test-artifacts"
 SIZE = ["--width", "96", "--height", "72"]
@@ -24,11 +30,42 @@ SIZE = ["--width", "96", "--height", "72"]
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("eval")
-    assert main(["eval", "--suite", "smoke", "--runs", "1", "--workers", "1", "--out", str(out),
-                 "--no-progress", *SIZE]) == 0
+    assert (
+        main(
+            [
+                "eval",
+                "--suite",
+                "smoke",
+                "--runs",
+                "1",
+                "--workers",
+                "1",
+                "--out",
+                str(out),
+                "--no-progress",
+                *SIZE,
+            ]
+        )
+        == 0
+    )
     video_dir = episode_dir(out, "smoke-turn-around-v1", 0)
-    assert main(["run", "--scenario", "smoke-turn-around-v1", "--seed", "0", "--video",
-                 "--quiet", "--out", str(video_dir), *SIZE]) == 0
+    assert (
+        main(
+            [
+                "run",
+                "--scenario",
+                "smoke-turn-around-v1",
+                "--seed",
+                "0",
+                "--video",
+                "--quiet",
+                "--out",
+                str(video_dir),
+                *SIZE,
+            ]
+        )
+        == 0
+    )
     assert main(["report", str(out), "--format", "html", "--no-figures"]) == 0
     return out
 
@@ -49,11 +86,21 @@ def test_page_in_a_headless_browser(report_dir: Path, tmp_path: Path) -> None:
     with playwright_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         page = browser.new_page(viewport={"width": 1280, "height": 900})
-        page.on("console", lambda m: problems.append(f"{m.type}: {m.text}")
-                if m.type in ("error", "warning") else None)
+        page.on(
+            "console",
+            lambda m: (
+                problems.append(f"{m.type}: {m.text}") if m.type in ("error", "warning") else None
+            ),
+        )
         page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
-        page.on("request", lambda r: problems.append(f"request: {r.url}")
-                if not r.url.startswith(("file:", "data:")) else None)
+        page.on(
+            "request",
+            lambda r: (
+                problems.append(f"request: {r.url}")
+                if not r.url.startswith(("file:", "data:"))
+                else None
+            ),
+        )
         page.goto((report_dir / "report.html").as_uri())
         page.wait_for_load_state("load")
 

@@ -66,9 +66,17 @@ def test_run_rerun_records_every_step_on_one_timeline(
     assert Image.open(io.BytesIO(bytes(jpeg))).size == (64, 48)
     depth_fmt = data["/camera/depth"]["DepthImage:format"][0][0]
     assert (depth_fmt["width"], depth_fmt["height"]) == (64, 48)
-    for entity in ("/camera/depth", "/camera/rgb/masks", "/world/camera", "/world/points",
-                   "/world/camera/image", "/topdown/map/structure", "/world/trajectory/true",
-                   "/topdown/trajectory/estimated", "/world/trajectory/estimated"):
+    for entity in (
+        "/camera/depth",
+        "/camera/rgb/masks",
+        "/world/camera",
+        "/world/points",
+        "/world/camera/image",
+        "/topdown/map/structure",
+        "/world/trajectory/true",
+        "/topdown/trajectory/estimated",
+        "/world/trajectory/estimated",
+    ):
         assert entity in data, sorted(data)
     boxes = data["/camera/rgb/detections"]
     labels = [lab for row in boxes.get("Boxes2D:labels", []) if row for lab in row]
@@ -87,10 +95,25 @@ def test_eval_rerun_dir_records_the_chosen_episodes(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out, rr_dir = tmp_path / "eval", tmp_path / "rrd"
-    base = ["eval", "--scenario", "smoke-turn-around-v1", "--scenario", "smoke-closet-door-v1",
-            "--runs", "1", "--workers", "1", "--quiet", "--no-artefacts", "--out", str(out), *SIZE]
-    assert main([*base, "--rerun-dir", str(rr_dir),
-                 "--rerun-episodes", "smoke-closet-door-v1:0"]) == 0
+    base = [
+        "eval",
+        "--scenario",
+        "smoke-turn-around-v1",
+        "--scenario",
+        "smoke-closet-door-v1",
+        "--runs",
+        "1",
+        "--workers",
+        "1",
+        "--quiet",
+        "--no-artefacts",
+        "--out",
+        str(out),
+        *SIZE,
+    ]
+    assert (
+        main([*base, "--rerun-dir", str(rr_dir), "--rerun-episodes", "smoke-closet-door-v1:0"]) == 0
+    )
     assert sorted(p.name for p in rr_dir.iterdir()) == ["smoke-closet-door-v1-seed-00.rrd"]
     (store,) = RrdReader(str(rr_dir / "smoke-closet-door-v1-seed-00.rrd")).recordings()
     assert store.recording_id == "smoke-closet-door-v1 seed 0"

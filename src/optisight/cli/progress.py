@@ -69,9 +69,7 @@ class RunProgress:
         """Update after one executed action (the runner's ``on_step`` arguments)."""
         self.collisions += int(result.collided)
         obs, state = result.observation, decision.state.value
-        text = (
-            f"{state:>8}  step {obs.step:4d}  t={obs.time_s:6.1f}s  collisions {self.collisions}"
-        )
+        text = f"{state:>8}  step {obs.step:4d}  t={obs.time_s:6.1f}s  collisions {self.collisions}"
         if self.tty:
             self.stream.write(f"\r{text}   ")
         elif state != self._state or obs.step - self._last_line_step >= PLAIN_EVERY_STEPS:

@@ -43,8 +43,13 @@ class RewardConfig:
     terminate_on_success: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("success_bonus", "progress_weight", "collision_penalty", "step_penalty",
-                     "false_stop_penalty"):
+        for name in (
+            "success_bonus",
+            "progress_weight",
+            "collision_penalty",
+            "step_penalty",
+            "false_stop_penalty",
+        ):
             value = getattr(self, name)
             if not math.isfinite(value):
                 raise ConfigError(f"reward weight {name} must be finite, got {value}")

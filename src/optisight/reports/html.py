@@ -124,7 +124,9 @@ def _episode_details(record: EpisodeRecord, events: list[dict[str, Any]], folder
     m = record.metrics
     verdict = (
         f"{m.outcome}, {m.total_steps} steps, {m.total_distance_m:.2f} m, SPL {m.spl:.2f}, "
-        f"{m.collisions} collisions" if m else "crashed"
+        f"{m.collisions} collisions"
+        if m
+        else "crashed"
     )
     error = f"<pre>{esc(record.error)}</pre>" if record.error else ""
     return (
@@ -159,9 +161,13 @@ def render_html(run_dir: Path | str, *, compare_paper: bool = False) -> str:
             f"no episode records in {out / RESULTS_FILE}; run `optisight eval --out {out}` first"
         )
     summary = summarize(records)
-    parts = [_header(read_run_info(out), records, summary),
-             "<h2>By category and overall</h2>", table_html(category_table(summary)),
-             "<h2>By scenario</h2>", table_html(scenario_table(summary))]
+    parts = [
+        _header(read_run_info(out), records, summary),
+        "<h2>By category and overall</h2>",
+        table_html(category_table(summary)),
+        "<h2>By scenario</h2>",
+        table_html(scenario_table(summary)),
+    ]
     if compare_paper:
         from optisight.reports.paper import compare_table
 
@@ -174,11 +180,12 @@ def render_html(run_dir: Path | str, *, compare_paper: bool = False) -> str:
         details.append(_episode_details(record, events, folder))
     head = "".join(f'<th data-type="{t}">{esc(h)}</th>' for h, t in EPISODE_COLUMNS)
     parts += [
-        "<h2>Episodes</h2><p class=\"note\">Click a column header to sort; "
+        '<h2>Episodes</h2><p class="note">Click a column header to sort; '
         "<i>details</i> opens the episode below.</p>",
         f'<table id="episodes" class="sortable"><thead><tr>{head}</tr></thead>'
-        f'<tbody>{"".join(rows)}</tbody></table>',
-        "<h2>Episode details</h2>", *details,
+        f"<tbody>{''.join(rows)}</tbody></table>",
+        "<h2>Episode details</h2>",
+        *details,
     ]
     return (
         '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'

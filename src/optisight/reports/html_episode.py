@@ -133,8 +133,8 @@ def _exchange(request: dict[str, Any] | None, reply: dict[str, Any] | None) -> s
     if reply is None:
         return head + " — no reply before the episode ended</div>"
     head += (
-        f' — {esc(reply.get("backend", ""))} {esc(reply.get("prompt_id", ""))}, '
-        f'{float(reply.get("latency_s") or 0.0):.2f} s</div>'
+        f" — {esc(reply.get('backend', ''))} {esc(reply.get('prompt_id', ''))}, "
+        f"{float(reply.get('latency_s') or 0.0):.2f} s</div>"
     )
     parts = [
         f"next action: {reply.get('next_action')}",

@@ -68,8 +68,7 @@ def choose_episodes(
     missing = [f"{s}:{n}" for s, n in wanted if (s, n) not in keys]
     if missing:
         raise ConfigError(
-            f"--rerun-episodes names episodes that are not in this evaluation: "
-            f"{', '.join(missing)}"
+            f"--rerun-episodes names episodes that are not in this evaluation: {', '.join(missing)}"
         )
     return list(wanted)
 
@@ -112,7 +111,10 @@ def _check_same(evaluated: EpisodeRecord | None, rerun: EpisodeRecord) -> None:
         log.warning(
             "the recorded run of %s seed %d differs from the evaluated one (%s vs %s); "
             "the evaluation's configuration or code may have changed",
-            rerun.scenario_id, rerun.seed, a, b,
+            rerun.scenario_id,
+            rerun.seed,
+            a,
+            b,
         )
 
 

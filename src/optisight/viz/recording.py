@@ -75,8 +75,9 @@ class RerunRecorder:
         blueprint = default_blueprint(rr)
         if self.spawned:
             self.rec.spawn(connect=False)
-            self.rec.set_sinks(rr.GrpcSink(), rr.FileSink(str(self.path)),
-                               default_blueprint=blueprint)
+            self.rec.set_sinks(
+                rr.GrpcSink(), rr.FileSink(str(self.path)), default_blueprint=blueprint
+            )
         else:
             self.rec.save(self.path, default_blueprint=blueprint)
         self.rec.send_recording_name(recording_name)
@@ -153,8 +154,10 @@ class RerunRecorder:
         rec.set_time(TIMELINE, sequence=int(after.step))
         if result.collided:
             rec.log("log/collision", rr.TextLog(f"collision during {action}", level="WARN"))
-            rec.log("world/collisions", rr.Points3D([[true.x_m, true.y_m, 0.3]], radii=0.1,
-                                                    colors=[(230, 30, 30)]))
+            rec.log(
+                "world/collisions",
+                rr.Points3D([[true.x_m, true.y_m, 0.3]], radii=0.1, colors=[(230, 30, 30)]),
+            )
         self._last_obs = after
 
     def log_events(self, events: list[dict[str, Any]]) -> None:

@@ -22,8 +22,9 @@ def _run_with(progress: RunProgress) -> int:
     def on_step(obs, decision, result, overlay) -> None:  # type: ignore[no-untyped-def]
         progress(decision, result)
 
-    record = run_episode(get_scenario("smoke-turn-around-v1"), 0, SMALL, None,
-                         EpisodeHooks(on_step=on_step))
+    record = run_episode(
+        get_scenario("smoke-turn-around-v1"), 0, SMALL, None, EpisodeHooks(on_step=on_step)
+    )
     progress.end()
     assert record.metrics is not None
     return record.metrics.total_steps
@@ -67,9 +68,25 @@ def test_eval_progress_counts_success_per_category_and_resumes(tmp_path: Path) -
 
 
 def test_cli_quiet_prints_no_progress(tmp_path: Path) -> None:
-    cmd = [sys.executable, "-m", "optisight.cli.main", "eval", "--scenario",
-           "smoke-turn-around-v1", "--runs", "1", "--workers", "1", "--width", "64",
-           "--height", "48", "--no-artefacts", "--out", str(tmp_path / "e")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "optisight.cli.main",
+        "eval",
+        "--scenario",
+        "smoke-turn-around-v1",
+        "--runs",
+        "1",
+        "--workers",
+        "1",
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--no-artefacts",
+        "--out",
+        str(tmp_path / "e"),
+    ]
     quiet = subprocess.run([*cmd, "--quiet"], capture_output=True, text=True, timeout=300)
     assert quiet.returncode == 0, quiet.stderr
     assert "[1/1]" not in quiet.stderr
