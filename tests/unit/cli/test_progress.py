@@ -92,3 +92,14 @@ def test_cli_quiet_prints_no_progress(tmp_path: Path) -> None:
     assert "[1/1]" not in quiet.stderr
     loud = subprocess.run([*cmd, "--force-new"], capture_output=True, text=True, timeout=300)
     assert "[1/1] smoke-turn-around-v1 seed 0: success" in loud.stderr  # stdout is a pipe
+
+
+def test_eval_progress_bar_on_a_terminal_shows_categories(tmp_path: Path) -> None:
+    out = io.StringIO()
+    bar = EvalProgress(2, out, tty=True)
+    ids = ["smoke-turn-around-v1", "smoke-closet-door-v1"]
+    run_suite(ids, 1, SMALL, tmp_path, workers=1, progress=False, on_progress=bar)
+    bar.close()
+    text = out.getvalue()
+    assert "2/2" in text and "success 2/2 | part-obse 1/1 sema-disa 1/1" in text
+    assert "\r" in text and "[1/2]" not in text  # a redrawn bar, not plain lines
