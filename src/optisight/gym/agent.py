@@ -49,12 +49,12 @@ class GymPolicyAdapter:
 
     def reset(self) -> None:
         """Build a fresh policy for the episode the environment has just reset."""
-        from optisight.evaluation.policies import make_policy
+        from optisight.evaluation.policies import build_policy
 
         self.close()
         env = self.env
         assert env.oracle is not None
-        self.policy = make_policy(self.config, env.scenario, env.episode_seed, env.oracle)
+        self.policy, _ = build_policy(self.config, env.scenario, env.episode_seed, env.oracle)
         self.policy.reset(env.observation, env.scenario.instruction, env.emit)
         self._last, self._steps = None, 0
 

@@ -76,16 +76,9 @@ def resolve_scenarios(suite: str | None, scenario: Any) -> list[Scenario]:
         return get_suite(suite)
     if not isinstance(scenario, (str, Path)):
         return [scenario]
-    path = Path(scenario)
-    if path.suffix in (".json", ".yaml", ".yml"):
-        if not path.exists():
-            raise ConfigError(f"scenario file {path} does not exist")
-        from optisight.sim.habitat.external import load_scenario_file
+    from optisight.scenarios.loading import resolve_scenario
 
-        return [load_scenario_file(path)]  # type: ignore[list-item]
-    from optisight.scenarios.suites import get_scenario
-
-    return [get_scenario(str(scenario))]
+    return [resolve_scenario(scenario)]
 
 
 class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):

@@ -50,7 +50,7 @@ def test_run_progress_on_a_terminal_redraws_one_line() -> None:
 
 
 def test_eval_progress_counts_success_per_category_and_resumes(tmp_path: Path) -> None:
-    ids = ["smoke-turn-around-v1", "smoke-single-obstacle-v1"]
+    ids = [get_scenario("smoke-turn-around-v1"), get_scenario("smoke-single-obstacle-v1")]
     first = io.StringIO()
     bar = EvalProgress(2, first, tty=False)
     run_suite(ids[:1], 1, SMALL, tmp_path, workers=1, progress=False, on_progress=bar)
@@ -97,7 +97,7 @@ def test_cli_quiet_prints_no_progress(tmp_path: Path) -> None:
 def test_eval_progress_bar_on_a_terminal_shows_categories(tmp_path: Path) -> None:
     out = io.StringIO()
     bar = EvalProgress(2, out, tty=True)
-    ids = ["smoke-turn-around-v1", "smoke-closet-door-v1"]
+    ids = [get_scenario("smoke-turn-around-v1"), get_scenario("smoke-closet-door-v1")]
     run_suite(ids, 1, SMALL, tmp_path, workers=1, progress=False, on_progress=bar)
     bar.close()
     text = out.getvalue()
