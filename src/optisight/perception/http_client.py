@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -37,6 +36,7 @@ from optisight.errors import (
 )
 from optisight.perception.codec import IMAGE_FORMATS, encode_image
 from optisight.perception.wire import WIRE_API_VERSION, GroundRequest, GroundResponse
+from optisight.retry import Retryable, RetryPolicy, call_with_retries
 from optisight.types import Detection, Observation
 
 logger = logging.getLogger(__name__)
@@ -189,37 +189,37 @@ class HttpGrounder:
         headers = {"Accept": "application/json"}
         if self._api_key:
             headers["Authorization"] = f"Bearer {self._api_key}"
-        attempts = self.config.max_retries + 1
-        last: RemoteError | None = None
-        for attempt in range(attempts):
-            delay = self.config.backoff_s * (2**attempt)
+
+        def attempt() -> Any:
             try:
                 resp = self._client.request(method, url, json=payload, headers=headers)
             except (httpx.ConnectError, httpx.ConnectTimeout) as exc:
-                last = RemoteUnavailable(
-                    f"cannot reach the perception server at {self._base} ({exc}); start it with "
-                    "'optisight serve' or fix the url"
-                )
+                raise Retryable(
+                    RemoteUnavailable(
+                        f"cannot reach the perception server at {self._base} ({exc}); start it "
+                        "with 'optisight serve' or fix the url"
+                    )
+                ) from None
             except httpx.TimeoutException as exc:
-                last = RemoteTimeout(
-                    f"{method} {path} got no answer within {self.config.timeout_s} s ({exc}); "
-                    "raise timeout_s or use a smaller image"
-                )
+                raise Retryable(
+                    RemoteTimeout(
+                        f"{method} {path} got no answer within {self.config.timeout_s} s "
+                        f"({exc}); raise timeout_s or use a smaller image"
+                    )
+                ) from None
             except httpx.TransportError as exc:
-                last = RemoteUnavailable(f"{method} {path} failed in transport: {exc}")
-            else:
-                if resp.status_code < 400:
-                    return _json_of(resp)
-                error = _status_error(resp, method, path)
-                if resp.status_code not in _RETRY_STATUS:
-                    raise error
-                last = error
-                delay = max(delay, _retry_after_s(resp))
-            if attempt + 1 < attempts:
-                logger.info("retrying %s %s in %.2f s after: %s", method, path, delay, last)
-                time.sleep(delay)
-        assert last is not None
-        raise last
+                raise Retryable(
+                    RemoteUnavailable(f"{method} {path} failed in transport: {exc}")
+                ) from None
+            if resp.status_code < 400:
+                return _json_of(resp)
+            error = _status_error(resp, method, path)
+            if resp.status_code not in _RETRY_STATUS:
+                raise error
+            raise Retryable(error, retry_after_s=_retry_after_s(resp))
+
+        policy = RetryPolicy(self.config.max_retries, self.config.backoff_s)
+        return call_with_retries(attempt, policy, what=f"{method} {path}")
 
 
 def _json_of(resp: httpx.Response) -> Any:

@@ -29,7 +29,6 @@ import httpx
 
 from optisight.errors import (
     ConfigError,
-    RemoteError,
     RemoteTimeout,
     RemoteUnavailable,
 )
@@ -45,6 +44,7 @@ from optisight.reasoning.openai_wire import (
 from optisight.reasoning.parse import parse_reply
 from optisight.reasoning.prompts import render_prompt
 from optisight.reasoning.schema import BOX_UNITS, REPLY_JSON_SCHEMA, NextAction, Reply
+from optisight.retry import Retryable, RetryPolicy, call_with_retries
 from optisight.types import Observation
 
 log = logging.getLogger(__name__)
@@ -337,8 +337,9 @@ class OpenAIReasoner:
         """POST with retries; returns the decoded completion and the number of requests made."""
         url = f"{self.config.base_url}/chat/completions"
         attempts = 0
-        failures = 0
-        while True:
+
+        def attempt() -> dict[str, Any]:
+            nonlocal attempts
             request_body = dict(body)
             response_format = self._response_format()
             if response_format is not None:
@@ -349,32 +350,33 @@ class OpenAIReasoner:
                     url, json=request_body, headers=self._headers(), timeout=self.config.timeout_s
                 )
             except httpx.TimeoutException as exc:
-                error: RemoteError = RemoteTimeout(
-                    f"{url} did not answer within {self.config.timeout_s:g} s "
-                    f"({type(exc).__name__}); raise timeout_s or check the server load"
-                )
-            except httpx.TransportError as exc:
-                error = RemoteUnavailable(
-                    f"cannot reach {url} ({type(exc).__name__}: {exc}); start the VLM server or "
-                    "fix base_url (OPTISIGHT_VLM_URL)"
-                )
-            else:
-                if response.status_code == 200:
-                    return decode_completion(response, url), attempts
-                if response_format is not None and refuses_response_format(response):
-                    log.warning(
-                        "%s refused response_format (HTTP %d); retrying without it from now on",
-                        url,
-                        response.status_code,
+                raise Retryable(
+                    RemoteTimeout(
+                        f"{url} did not answer within {self.config.timeout_s:g} s "
+                        f"({type(exc).__name__}); raise timeout_s or check the server load"
                     )
-                    self._response_format_supported = False
-                    continue
-                error = status_error(response, url)
-                if response.status_code not in _RETRY_STATUS:
-                    raise error
-            if failures >= self.config.max_retries:
+                ) from None
+            except httpx.TransportError as exc:
+                raise Retryable(
+                    RemoteUnavailable(
+                        f"cannot reach {url} ({type(exc).__name__}: {exc}); start the VLM server "
+                        "or fix base_url (OPTISIGHT_VLM_URL)"
+                    )
+                ) from None
+            if response.status_code == 200:
+                return decode_completion(response, url)
+            if response_format is not None and refuses_response_format(response):
+                log.warning(
+                    "%s refused response_format (HTTP %d); retrying without it from now on",
+                    url,
+                    response.status_code,
+                )
+                self._response_format_supported = False
+                return attempt()  # at once and uncounted: the next request has no format
+            error = status_error(response, url)
+            if response.status_code not in _RETRY_STATUS:
                 raise error
-            delay = self.config.retry_backoff_s * (2**failures)
-            failures += 1
-            log.info("request to %s failed (%s); retry %d in %.2f s", url, error, failures, delay)
-            time.sleep(delay)
+            raise Retryable(error)
+
+        policy = RetryPolicy(self.config.max_retries, self.config.retry_backoff_s)
+        return call_with_retries(attempt, policy, what=f"request to {url}"), attempts
