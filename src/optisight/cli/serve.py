@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import logging
+import os
+from pathlib import Path
 from typing import Any
 
+from optisight.errors import ConfigError
 from optisight.server.runtime import DEVICES, DTYPES
 from optisight.server.settings import (
     DEFAULT_DETECTOR,
@@ -14,6 +18,11 @@ from optisight.server.settings import (
 )
 
 _DEFAULT = "default"
+
+TOKEN_ENV = "OPTISIGHT_SERVER_TOKEN"
+"""Environment variable the server reads its bearer token from (when no option gives one)."""
+
+logger = logging.getLogger(__name__)
 
 
 def _model(value: str) -> str | None:
@@ -69,10 +78,29 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--token",
         default=None,
-        help="require 'Authorization: Bearer TOKEN' on every endpoint but /health",
+        help="require 'Authorization: Bearer TOKEN' on every endpoint but /health (visible "
+        f"in ps: prefer --token-file or ${TOKEN_ENV}); an empty token is refused",
+    )
+    p.add_argument(
+        "--token-file",
+        type=Path,
+        default=None,
+        help=f"read the bearer token from this file (else ${TOKEN_ENV}, else no auth)",
     )
     p.add_argument("--max-request-mb", type=float, default=16.0)
     p.add_argument("--request-timeout-s", type=float, default=120.0)
+    p.add_argument(
+        "--max-total-tokens",
+        type=int,
+        default=8192,
+        help="per-request token budget, prompt + generation (over it: HTTP 413; default 8192)",
+    )
+    p.add_argument(
+        "--body-timeout-s",
+        type=float,
+        default=30.0,
+        help="longest wait for the next chunk of a request body (stalled: HTTP 408; default 30)",
+    )
     p.add_argument(
         "--max-concurrency",
         type=int,
@@ -100,6 +128,45 @@ def register(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
+def resolve_token(
+    token: str | None, token_file: Path | None, environ: dict[str, str] | None = None
+) -> str | None:
+    """The bearer token from ``--token``, ``--token-file`` or ``$OPTISIGHT_SERVER_TOKEN``.
+
+    Args:
+        token: The ``--token`` value (``None`` when not given).
+        token_file: The ``--token-file`` path (``None`` when not given).
+        environ: The environment (``os.environ`` when ``None``).
+
+    Raises:
+        ConfigError: Both options given, an unreadable file, or an empty token from any source.
+    """
+    env = os.environ if environ is None else environ
+    if token is not None and token_file is not None:
+        raise ConfigError("pass either --token or --token-file, not both")
+    source = "--token"
+    if token_file is not None:
+        source = f"--token-file {token_file}"
+        try:
+            token = token_file.read_text(encoding="utf-8").strip()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"cannot read the token file {token_file}: {exc}") from None
+    elif token is None and TOKEN_ENV in env:
+        source, token = f"${TOKEN_ENV}", env[TOKEN_ENV].strip()
+    if token is not None and not token.strip():
+        raise ConfigError(
+            f"the server token from {source} is empty (an unset variable expanded to ''?); "
+            "give a non-empty token, or none for a loopback server without auth"
+        )
+    if source == "--token" and token is not None:
+        logger.warning(
+            "the token given with --token is visible to every local user in ps; use "
+            "--token-file or $%s instead",
+            TOKEN_ENV,
+        )
+    return token
+
+
 def settings_from_args(args: argparse.Namespace) -> ServerSettings:
     """Build :class:`ServerSettings` from parsed arguments (SAM 3 replaces the default pair)."""
     sam3 = args.sam3
@@ -117,7 +184,7 @@ def settings_from_args(args: argparse.Namespace) -> ServerSettings:
         max_image_side=args.max_image_side,
         host=args.host,
         port=args.port,
-        token=args.token,
+        token=resolve_token(args.token, args.token_file),
         max_request_mb=args.max_request_mb,
         request_timeout_s=args.request_timeout_s,
         max_concurrency=args.max_concurrency,
@@ -125,6 +192,8 @@ def settings_from_args(args: argparse.Namespace) -> ServerSettings:
         threads=args.threads,
         max_new_tokens=args.max_new_tokens,
         served_model_name=args.served_model_name,
+        max_total_tokens=args.max_total_tokens,
+        body_timeout_s=args.body_timeout_s,
         debug_delay_s=args.debug_delay_s,
     )
 

@@ -2,7 +2,8 @@
 
 Endpoints:
 
-* ``GET /health`` — liveness and which models are loaded (no token needed).
+* ``GET /health`` — liveness only, ``{"status": "ok"}`` (no token needed, so it reveals
+  nothing else: no model ids or paths).
 * ``GET /info`` — model ids, device, dtype, parameter bytes per model (plus CUDA allocated
   bytes on a GPU), library versions, wire ``api_version`` and the limits in force.
 * ``GET /v1/models`` and ``POST /v1/chat/completions`` — OpenAI-compatible VLM chat
@@ -29,8 +30,8 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from optisight import __version__
-from optisight.errors import PerceptionError, ReasonerError
-from optisight.perception.codec import CodecError, decode_image
+from optisight.errors import PerceptionError
+from optisight.perception.codec import CodecError
 from optisight.perception.wire import (
     WIRE_API_VERSION,
     GroundRequest,
@@ -40,9 +41,11 @@ from optisight.perception.wire import (
     WireMask,
     error_body,
 )
+from optisight.server.cancel import CancelToken
 from optisight.server.chat import ChatRequest, complete, to_backend_messages
 from optisight.server.guard import ApiError, GuardMiddleware, WorkLimiter
-from optisight.server.settings import ServerSettings
+from optisight.server.images import decode_checked
+from optisight.server.settings import ServerSettings, exposure_warning
 
 logger = logging.getLogger(__name__)
 
@@ -141,9 +144,7 @@ def _install_error_handlers(app: FastAPI) -> None:
     async def _unexpected(_: Request, exc: Exception) -> JSONResponse:
         logger.exception("unhandled error")
         return JSONResponse(
-            error_body(
-                f"internal error ({type(exc).__name__}); see the server log", "server_error"
-            ),
+            error_body(f"the request failed: {type(exc).__name__}: {exc}", "server_error"),
             status_code=500,
         )
 
@@ -184,12 +185,7 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
 
     @app.get("/health")
     async def health() -> dict[str, Any]:
-        return {
-            "status": "ok",
-            "models": _model_ids(loaded()),
-            "in_flight": limiter.in_flight,
-            "api_version": WIRE_API_VERSION,
-        }
+        return {"status": "ok"}
 
     @app.get("/info")
     async def info() -> dict[str, Any]:
@@ -231,23 +227,24 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
             settings.max_new_tokens_limit,
         )
 
-        def job() -> tuple[dict[str, Any], dict[str, str]]:
+        def job(cancel: CancelToken) -> tuple[dict[str, Any], dict[str, str]]:
             t0 = time.perf_counter()
             try:
                 msgs = to_backend_messages(req.messages, MAX_IMAGE_PIXELS)
             except ValueError as exc:
                 raise ApiError(422, "invalid_request_error", str(exc), param="messages") from None
             t_decode = (time.perf_counter() - t0) * 1000.0
-            body, headers = complete(vlm, req, msgs, max_new)
+            body, headers = _complete(vlm, req, msgs, max_new, settings, cancel)
             timings = body["optisight"]["timings_ms"]
             timings["decode"] = t_decode
             timings["total"] = (time.perf_counter() - t0) * 1000.0
             return body, headers
 
-        try:
-            body, headers = await limiter.run(job, delay=limiter.wants_delay(request.headers))
-        except ReasonerError as exc:
-            raise ApiError(500, "server_error", str(exc)) from None
+        body, headers = await limiter.run(
+            job,
+            delay=limiter.wants_delay(request.headers),
+            is_disconnected=request.is_disconnected,
+        )
         return JSONResponse(body, headers=headers)
 
     @app.post("/v1/ground", response_model=GroundResponse)
@@ -260,10 +257,10 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
                 "grounding is disabled: start the server with --detector or --sam3",
             )
 
-        def job() -> GroundResponse:
+        def job(_: CancelToken) -> GroundResponse:
             t0 = time.perf_counter()
             try:
-                rgb = decode_image(req.image, max_pixels=MAX_IMAGE_PIXELS)
+                rgb = decode_checked(req.image, max_pixels=MAX_IMAGE_PIXELS)
             except CodecError as exc:
                 raise ApiError(422, "invalid_request_error", f"image: {exc}", "image") from None
             t_decode = (time.perf_counter() - t0) * 1000.0
@@ -297,9 +294,46 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
                 model=backend.model_ids,
             )
 
-        return await limiter.run(job, delay=limiter.wants_delay(request.headers))
+        return await limiter.run(
+            job,
+            delay=limiter.wants_delay(request.headers),
+            is_disconnected=request.is_disconnected,
+        )
 
-    return GuardMiddleware(app, token=settings.token, max_body_bytes=settings.max_request_bytes)
+    return GuardMiddleware(
+        app,
+        token=settings.token,
+        max_body_bytes=settings.max_request_bytes,
+        limiter=limiter,
+        body_timeout_s=settings.body_timeout_s,
+    )
+
+
+def _complete(
+    vlm: Any,
+    req: ChatRequest,
+    msgs: list[dict[str, Any]],
+    max_new: int,
+    settings: ServerSettings,
+    cancel: CancelToken,
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """:func:`complete` with the token budget; an over-budget prompt becomes HTTP 413."""
+    from optisight.server.models.vlm import TokenBudgetError
+
+    if max_new > settings.max_total_tokens:
+        raise ApiError(
+            413,
+            "request_too_large",
+            f"max_tokens={max_new} exceeds the server's limit of {settings.max_total_tokens} "
+            "tokens per request (prompt + generation, --max-total-tokens)",
+            param="max_tokens",
+        )
+    try:
+        return complete(
+            vlm, req, msgs, max_new, token_budget=settings.max_total_tokens, cancel=cancel
+        )
+    except TokenBudgetError as exc:
+        raise ApiError(413, "request_too_large", str(exc), param="messages") from None
 
 
 def _model_ids(models: LoadedModels) -> dict[str, str | None]:
@@ -349,6 +383,8 @@ def _info(settings: ServerSettings, models: LoadedModels) -> dict[str, Any]:
             "request_timeout_s": settings.request_timeout_s,
             "max_image_side": settings.max_image_side,
             "max_new_tokens": settings.max_new_tokens,
+            "max_total_tokens": settings.max_total_tokens,
+            "body_timeout_s": settings.body_timeout_s,
             "auth": settings.token is not None,
         },
     }
@@ -365,6 +401,9 @@ def serve(settings: ServerSettings) -> None:
     from optisight.server.runtime import require_server_deps
 
     require_server_deps("optisight serve")
+    warning = exposure_warning(settings)
+    if warning:
+        logger.warning("%s", warning)
     app = create_app(settings, models=load_models(settings))
     uvicorn.run(
         app,

@@ -29,13 +29,40 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from optisight.perception.codec import decode_image
-from optisight.server.json_check import NoJsonError, extract_json, validate
+from optisight.server.cancel import CancelToken
+from optisight.server.images import decode_checked
+from optisight.server.json_check import (
+    NoJsonError,
+    SchemaError,
+    check_schema,
+    extract_json,
+    validate,
+)
 
 VALIDATION_HEADER = "X-OptiSight-Validation"
 _DATA_PREFIXES = ("data:image/png;base64,", "data:image/jpeg;base64,", "data:image/jpg;base64,")
 MAX_IMAGES = 8
 """Most images one chat request may carry."""
+
+MAX_SEED = 2**63 - 1
+"""Largest accepted ``seed`` (torch seeds are 64-bit)."""
+
+
+def no_lone_surrogates(text: str) -> str:
+    """``text`` unchanged, or ``ValueError`` when it holds an unpaired UTF-16 surrogate.
+
+    JSON may carry ``"\\ud800"`` escapes that decode to code points no tokenizer can encode.
+
+    >>> no_lone_surrogates("door")
+    'door'
+    """
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise ValueError(
+            f"text holds an unpaired surrogate code point at index {exc.start}; send valid UTF-8"
+        ) from None
+    return text
 
 
 class ImageUrl(BaseModel):
@@ -61,6 +88,11 @@ class TextPart(BaseModel):
     type: Literal["text"]
     text: str
 
+    @field_validator("text")
+    @classmethod
+    def _valid_text(cls, v: str) -> str:
+        return no_lone_surrogates(v)
+
 
 class ImagePart(BaseModel):
     """An image content part (``image_url`` may also be given as a bare string)."""
@@ -85,6 +117,11 @@ class ChatMessage(BaseModel):
     role: Literal["system", "developer", "user", "assistant"]
     content: str | list[ContentPart] | None = None
 
+    @field_validator("content")
+    @classmethod
+    def _valid_text(cls, v: Any) -> Any:
+        return no_lone_surrogates(v) if isinstance(v, str) else v
+
 
 class JsonSchemaSpec(BaseModel):
     """``response_format.json_schema``."""
@@ -94,6 +131,15 @@ class JsonSchemaSpec(BaseModel):
     name: str = "reply"
     schema_: dict[str, Any] = Field(default_factory=dict, alias="schema")
     strict: bool | None = None
+
+    @field_validator("schema_")
+    @classmethod
+    def _usable(cls, v: dict[str, Any]) -> dict[str, Any]:
+        try:
+            check_schema(v)
+        except SchemaError as exc:
+            raise ValueError(str(exc)) from None
+        return v
 
 
 class ResponseFormat(BaseModel):
@@ -120,7 +166,7 @@ class ChatRequest(BaseModel):
     top_p: float = Field(default=1.0, gt=0.0, le=1.0)
     max_tokens: int | None = Field(default=None, ge=1)
     max_completion_tokens: int | None = Field(default=None, ge=1)
-    seed: int | None = None
+    seed: int | None = Field(default=None, ge=0, le=MAX_SEED)
     stop: str | list[str] | None = None
     n: int = 1
     stream: bool = False
@@ -171,7 +217,7 @@ def to_backend_messages(messages: list[ChatMessage], max_pixels: int) -> list[di
                     raise ValueError(f"more than {MAX_IMAGES} images in one request")
                 payload = part.image_url.url.split(",", 1)[1]
                 try:
-                    rgb = decode_image(payload, max_pixels=max_pixels)
+                    rgb = decode_checked(payload, max_pixels=max_pixels)
                 except ValueError as exc:
                     raise ValueError(f"messages[{i}].content[{j}].image_url.url: {exc}") from None
                 parts.append({"type": "image", "image": rgb})
@@ -207,15 +253,36 @@ def _corrective(errors: list[str], fmt: ResponseFormat) -> str:
 
 
 def complete(
-    backend: Any, req: ChatRequest, messages: list[dict[str, Any]], max_new_tokens: int
+    backend: Any,
+    req: ChatRequest,
+    messages: list[dict[str, Any]],
+    max_new_tokens: int,
+    *,
+    token_budget: int | None = None,
+    cancel: CancelToken | None = None,
 ) -> tuple[dict[str, Any], dict[str, str]]:
-    """Run (validated) generation; returns the OpenAI-shaped body and extra headers."""
+    """Run (validated) generation; returns the OpenAI-shaped body and extra headers.
+
+    Args:
+        backend: The VLM (:class:`optisight.server.models.vlm.VlmBackend`).
+        req: The request.
+        messages: Decoded turns (:func:`to_backend_messages`).
+        max_new_tokens: Generation limit per attempt in tokens.
+        token_budget: Most prompt + generated tokens per attempt; ``None``: no limit.
+        cancel: Stops generation (and the retry) once cancelled.
+
+    Raises:
+        TokenBudgetError: The prompt does not fit the budget.
+        RequestCancelledError: The request was cancelled.
+    """
     t0 = time.perf_counter()
     kw = {
         "max_new_tokens": max_new_tokens,
         "temperature": req.temperature,
         "top_p": req.top_p,
         "seed": req.seed,
+        "token_budget": token_budget,
+        "cancel": cancel,
     }
     gen = backend.generate(messages, **kw)
     prompt_tokens, completion_tokens = gen.prompt_tokens, gen.completion_tokens
@@ -227,6 +294,8 @@ def complete(
     if fmt is not None and fmt.type != "text":
         value, errors = _check_reply(text, fmt)
         if errors:
+            if cancel is not None:
+                cancel.raise_if_cancelled()
             retry = [
                 *messages,
                 {"role": "assistant", "content": [{"type": "text", "text": text}]},

@@ -1,17 +1,20 @@
-"""JSON extraction and a small JSON Schema validator for validated generation.
+"""JSON extraction and JSON Schema validation (``jsonschema``) for validated generation.
 
-The validator covers the subset that reply schemas use: ``type`` (one or a list), ``enum``,
-``const``, ``properties``, ``required``, ``additionalProperties`` (bool or schema), ``items``,
-``minItems``/``maxItems``, ``minimum``/``maximum``/``exclusiveMinimum``/``exclusiveMaximum``,
-``minLength``/``maxLength``, ``anyOf``/``oneOf``/``allOf``, ``nullable`` and local ``$ref``
-(``#/$defs/...``, ``#/definitions/...``). Unknown keywords (``title``, ``description``,
-``default``, ``pattern``, ``format`` ...) are ignored, so a schema outside the subset validates
-leniently rather than failing.
+* :func:`check_schema` runs when a request arrives, before any generation: the schema must be
+  valid JSON Schema (Draft 2020-12 meta-schema), at most :data:`MAX_SCHEMA_DEPTH` levels deep,
+  and must not refer to itself without descending into the value (``{"$ref": "#"}`` would
+  recurse forever). A bad schema is a :class:`SchemaError` (the server answers 422).
+* :func:`validate` checks a reply against the schema with the full Draft 2020-12 vocabulary
+  (plus the OpenAPI ``nullable`` flag that some clients send); errors are ``"$.path: message"``.
+* :func:`extract_json` finds the first JSON object/array in a reply, refusing text nested deeper
+  than :data:`MAX_JSON_DEPTH` before the recursive parser sees it.
 
 >>> validate({"a": 1}, {"type": "object", "properties": {"a": {"type": "string"}}})
-['$.a: expected string, got integer']
+["$.a: 1 is not of type 'string'"]
 >>> extract_json('Sure! ```json\\n{"ok": true}\\n``` done')
 {'ok': True}
+>>> json_depth('{"a": [1, {"b": "[[["}]}')
+3
 """
 
 from __future__ import annotations
@@ -19,51 +22,71 @@ from __future__ import annotations
 import json
 from typing import Any
 
-_TYPES: dict[str, tuple[type, ...]] = {
-    "object": (dict,),
-    "array": (list,),
-    "string": (str,),
-    "boolean": (bool,),
-    "null": (type(None),),
-}
+from jsonschema import Draft202012Validator, validators
+from jsonschema.exceptions import SchemaError as _JsonSchemaError
+
+MAX_JSON_DEPTH = 64
+"""Deepest object/array nesting accepted in a reply (and in a request body)."""
+
+MAX_SCHEMA_DEPTH = 32
+"""Deepest nesting accepted in a ``response_format`` schema."""
+
+_PROBES: tuple[Any, ...] = (None, {}, [], "", 0)
 
 
 class NoJsonError(ValueError):
-    """The text holds no parseable JSON value."""
+    """The text holds no parseable JSON value (or one nested too deep)."""
 
 
-def _type_name(value: Any) -> str:
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "boolean"
-    if isinstance(value, int):
-        return "integer"
-    if isinstance(value, float):
-        return "number"
-    for name, types in _TYPES.items():
-        if isinstance(value, types):
-            return name
-    return type(value).__name__
+class SchemaError(ValueError):
+    """A ``response_format`` schema that cannot be used; the message says why."""
 
 
-def _is_type(value: Any, name: str) -> bool:
-    if name == "integer":
-        return (isinstance(value, int) and not isinstance(value, bool)) or (
-            isinstance(value, float) and value.is_integer()
-        )
-    if name == "number":
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    return isinstance(value, _TYPES.get(name, (object,)))
+def _nullable_type(validator: Any, types: Any, instance: Any, schema: dict[str, Any]) -> Any:
+    if instance is None and schema.get("nullable") is True:
+        return
+    yield from Draft202012Validator.VALIDATORS["type"](validator, types, instance, schema)
 
 
-def extract_json(text: str) -> Any:
+_Validator = validators.extend(Draft202012Validator, {"type": _nullable_type})
+
+
+def json_depth(text: str) -> int:
+    """Deepest ``{``/``[`` nesting in ``text``, skipping string literals (one linear pass)."""
+    depth = best = 0
+    in_str = escaped = False
+    for ch in text:
+        if in_str:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "{[":
+            depth += 1
+            best = max(best, depth)
+        elif ch in "}]":
+            depth = max(0, depth - 1)
+    return best
+
+
+def extract_json(text: str, max_depth: int = MAX_JSON_DEPTH) -> Any:
     """The first JSON object or array in ``text`` (code fences and chatter around it allowed).
 
+    Args:
+        text: The model's reply.
+        max_depth: Deepest nesting accepted.
+
     Raises:
-        NoJsonError: Nothing parseable was found.
+        NoJsonError: Nothing parseable was found, or the text nests deeper than ``max_depth``.
     """
     stripped = text.strip()
+    depth = json_depth(stripped)
+    if depth > max_depth:
+        raise NoJsonError(f"the reply nests {depth} levels deep, more than the limit {max_depth}")
     try:
         return json.loads(stripped)
     except json.JSONDecodeError:
@@ -79,105 +102,67 @@ def extract_json(text: str) -> Any:
     raise NoJsonError("the reply contains no JSON object")
 
 
-def validate(value: Any, schema: dict[str, Any], root: dict[str, Any] | None = None) -> list[str]:
-    """Errors of ``value`` against ``schema`` as ``"$.path: message"`` strings (empty = valid)."""
-    errors: list[str] = []
-    _check(value, schema, root or schema, "$", errors)
-    return errors
+def _depth(value: Any, limit: int) -> int:
+    """Nesting depth of a decoded JSON value, stopping early past ``limit``."""
+    stack = [(value, 1)]
+    best = 0
+    while stack:
+        node, d = stack.pop()
+        best = max(best, d)
+        if best > limit:
+            return best
+        children = (
+            node.values() if isinstance(node, dict) else (node if isinstance(node, list) else [])
+        )
+        stack.extend((c, d + 1) for c in children)
+    return best
 
 
-def _resolve(schema: dict[str, Any], root: dict[str, Any]) -> dict[str, Any]:
-    seen = 0
-    while "$ref" in schema and seen < 32:
-        ref = str(schema["$ref"])
-        if not ref.startswith("#/"):
-            return {}
-        node: Any = root
-        for part in ref[2:].split("/"):
-            node = node.get(part, {}) if isinstance(node, dict) else {}
-        schema = node if isinstance(node, dict) else {}
-        seen += 1
-    return schema
+def check_schema(schema: Any) -> None:
+    """Refuse a schema that is invalid, too deep, or recurses without consuming the value.
+
+    Raises:
+        SchemaError: The reason, naming the limit or the meta-schema error.
+    """
+    if not isinstance(schema, dict):
+        raise SchemaError("the schema must be a JSON object")
+    depth = _depth(schema, MAX_SCHEMA_DEPTH)
+    if depth > MAX_SCHEMA_DEPTH:
+        raise SchemaError(f"the schema nests deeper than the limit of {MAX_SCHEMA_DEPTH} levels")
+    try:
+        _Validator.check_schema(schema)
+        validator = _Validator(schema)
+        for probe in _PROBES:
+            for _ in validator.iter_errors(probe):
+                pass
+    except _JsonSchemaError as exc:
+        raise SchemaError(f"not a valid JSON Schema: {exc.message}") from None
+    except RecursionError:
+        raise SchemaError(
+            "the schema refers to itself without descending into the value (a '$ref' cycle); "
+            "every recursive '$ref' must sit under 'properties', 'items' or similar"
+        ) from None
+    except Exception as exc:  # jsonschema raises various errors for unresolvable $refs
+        raise SchemaError(f"the schema cannot be used: {type(exc).__name__}: {exc}") from None
 
 
-def _check(value: Any, schema: Any, root: dict[str, Any], path: str, errors: list[str]) -> None:
-    if schema is True or not isinstance(schema, dict):
-        return
-    schema = _resolve(schema, root)
-    if value is None and schema.get("nullable"):
-        return
-    types = schema.get("type")
-    if types is not None:
-        names = types if isinstance(types, list) else [types]
-        if not any(_is_type(value, n) for n in names):
-            errors.append(f"{path}: expected {' or '.join(names)}, got {_type_name(value)}")
-            return
-    if "enum" in schema and value not in schema["enum"]:
-        errors.append(f"{path}: {value!r} is not one of {schema['enum']}")
-    if "const" in schema and value != schema["const"]:
-        errors.append(f"{path}: expected {schema['const']!r}")
-    for key in ("anyOf", "oneOf"):
-        if key in schema:
-            ok = [not validate(value, s, root) for s in schema[key]]
-            n_ok = sum(ok)
-            if n_ok == 0 or (key == "oneOf" and n_ok > 1):
-                errors.append(f"{path}: matches {n_ok} of the {key} alternatives")
-    for sub in schema.get("allOf", []):
-        _check(value, sub, root, path, errors)
-    if isinstance(value, dict):
-        _check_object(value, schema, root, path, errors)
-    elif isinstance(value, list):
-        _check_array(value, schema, root, path, errors)
-    elif isinstance(value, str):
-        if "minLength" in schema and len(value) < schema["minLength"]:
-            errors.append(f"{path}: shorter than {schema['minLength']} characters")
-        if "maxLength" in schema and len(value) > schema["maxLength"]:
-            errors.append(f"{path}: longer than {schema['maxLength']} characters")
-    elif _is_type(value, "number"):
-        _check_number(value, schema, path, errors)
+def _path(parts: Any) -> str:
+    out = "$"
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else f".{p}"
+    return out
 
 
-def _check_object(
-    value: dict[str, Any],
-    schema: dict[str, Any],
-    root: dict[str, Any],
-    path: str,
-    errors: list[str],
-) -> None:
-    props = schema.get("properties", {})
-    for name in schema.get("required", []):
-        if name not in value:
-            errors.append(f"{path}: missing required property {name!r}")
-    extra = schema.get("additionalProperties", True)
-    for name, item in value.items():
-        if name in props:
-            _check(item, props[name], root, f"{path}.{name}", errors)
-        elif extra is False:
-            errors.append(f"{path}: unexpected property {name!r}")
-        elif isinstance(extra, dict):
-            _check(item, extra, root, f"{path}.{name}", errors)
+def validate(value: Any, schema: dict[str, Any]) -> list[str]:
+    """Errors of ``value`` against ``schema`` as ``"$.path: message"`` strings (empty = valid).
 
-
-def _check_array(
-    value: list[Any], schema: dict[str, Any], root: dict[str, Any], path: str, errors: list[str]
-) -> None:
-    if "minItems" in schema and len(value) < schema["minItems"]:
-        errors.append(f"{path}: fewer than {schema['minItems']} items")
-    if "maxItems" in schema and len(value) > schema["maxItems"]:
-        errors.append(f"{path}: more than {schema['maxItems']} items")
-    items = schema.get("items")
-    if isinstance(items, dict):
-        for i, item in enumerate(value):
-            _check(item, items, root, f"{path}[{i}]", errors)
-
-
-def _check_number(value: float, schema: dict[str, Any], path: str, errors: list[str]) -> None:
-    if "minimum" in schema and value < schema["minimum"]:
-        errors.append(f"{path}: {value} < minimum {schema['minimum']}")
-    if "maximum" in schema and value > schema["maximum"]:
-        errors.append(f"{path}: {value} > maximum {schema['maximum']}")
-    lo, hi = schema.get("exclusiveMinimum"), schema.get("exclusiveMaximum")
-    if isinstance(lo, (int, float)) and not isinstance(lo, bool) and value <= lo:
-        errors.append(f"{path}: {value} <= exclusiveMinimum {lo}")
-    if isinstance(hi, (int, float)) and not isinstance(hi, bool) and value >= hi:
-        errors.append(f"{path}: {value} >= exclusiveMaximum {hi}")
+    A schema that recurses without end on this value gives one error instead of a
+    ``RecursionError``; call :func:`check_schema` first to refuse most such schemas up front.
+    """
+    try:
+        errors = sorted(_Validator(schema).iter_errors(value), key=lambda e: list(e.path))
+        return [f"{_path(e.absolute_path)}: {e.message}" for e in errors]
+    except RecursionError:
+        return ["$: the schema recursion on this reply is too deep"]
+    except Exception as exc:
+        return [f"$: the schema cannot be applied ({type(exc).__name__}: {exc})"]

@@ -52,6 +52,10 @@ class ServerSettings:
         max_new_tokens_limit: Upper bound on any request's ``max_tokens``.
         served_model_name: The model id ``/v1/models`` lists and chat requests must name;
             ``None`` uses ``vlm``.
+        max_total_tokens: Per-request token budget (prompt plus generation, every attempt);
+            over it: HTTP 413 naming the limit.
+        body_timeout_s: Longest wait in seconds for the next chunk of a request body (a
+            stalled upload gets HTTP 408).
         debug_delay_s: Test hook: when set, requests carrying the header
             ``X-OptiSight-Debug-Delay: 1`` sleep this long inside their concurrency slot.
     """
@@ -74,6 +78,8 @@ class ServerSettings:
     max_new_tokens: int = 256
     max_new_tokens_limit: int = 2048
     served_model_name: str | None = None
+    max_total_tokens: int = 8192
+    body_timeout_s: float = 30.0
     debug_delay_s: float | None = None
 
     def __post_init__(self) -> None:
@@ -81,6 +87,11 @@ class ServerSettings:
             raise ConfigError("use either --sam3 or --detector/--segmenter, not both")
         if self.segmenter and not self.detector:
             raise ConfigError("--segmenter needs a --detector to prompt it with boxes")
+        if self.token is not None and not self.token.strip():
+            raise ConfigError(
+                'the server token is empty (an unset variable in --token "$VAR"?); pass a '
+                "non-empty token with --token-file PATH or $OPTISIGHT_SERVER_TOKEN, or no token"
+            )
         if not is_loopback(self.host) and not self.token:
             raise ConfigError(
                 f"refusing to bind {self.host!r} without --token: a non-loopback address exposes "
@@ -93,6 +104,8 @@ class ServerSettings:
             "request_timeout_s": self.request_timeout_s > 0,
             "max_concurrency": self.max_concurrency >= 1,
             "max_new_tokens": 1 <= self.max_new_tokens <= self.max_new_tokens_limit,
+            "max_total_tokens": self.max_total_tokens >= self.max_new_tokens,
+            "body_timeout_s": self.body_timeout_s > 0,
         }
         for name, ok in checks.items():
             if not ok:
@@ -114,3 +127,18 @@ class ServerSettings:
     def grounding_enabled(self) -> bool:
         """True when ``/v1/ground`` has a model."""
         return bool(self.detector or self.sam3)
+
+
+def exposure_warning(settings: ServerSettings) -> str | None:
+    """The loud warning to log when the server listens beyond loopback, else ``None``.
+
+    >>> exposure_warning(ServerSettings(host="127.0.0.1")) is None
+    True
+    """
+    if is_loopback(settings.host):
+        return None
+    return (
+        f"SERVING ON {settings.host}:{settings.port}, BEYOND LOOPBACK, OVER PLAIN HTTP: the bearer "
+        "token and every image and prompt cross the network in cleartext. Put the server behind "
+        "a TLS proxy or an SSH tunnel, or bind 127.0.0.1."
+    )

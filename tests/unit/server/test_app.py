@@ -140,7 +140,8 @@ def test_unknown_model_and_path(client) -> None:
 def test_models_health_info(client, tiny_models) -> None:
     assert [m["id"] for m in client.get("/v1/models").json()["data"]] == ["tiny-qwen"]
     health = client.get("/health").json()
-    assert health["status"] == "ok" and health["models"]["segmenter"] == str(tiny_models["sam"])
+    assert health == {"status": "ok"}  # no token needed, so no model ids or paths
+    assert str(tiny_models["sam"]) not in client.get("/health").text
     info = client.get("/info").json()
     assert info["device"] == "cpu" and info["dtype"] == "torch.float32"
     assert {m["role"] for m in info["memory"]} == {"vlm", "detector", "segmenter"}

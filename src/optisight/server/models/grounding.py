@@ -267,6 +267,7 @@ class GroundingBackend:
         det = self._detector
         t0 = time.perf_counter()
         text = ". ".join(labels) + "."
+        _check_text_limit(det, text)
         inputs = det.processor(images=image, text=text, return_tensors="pt")
         out = det.model(**self._to_device(inputs))
         prob = out.logits[0].float().sigmoid().cpu().numpy()  # (Q, max_text_len)
@@ -359,3 +360,18 @@ class GroundingBackend:
                 results.append(RawDetection(label, score, box, mask))
         timings["sam3"] = (time.perf_counter() - t0) * 1000.0
         return results
+
+
+def _check_text_limit(det: Any, text: str) -> None:
+    """Refuse prompts longer than the detector's text length (``max_text_len`` tokens).
+
+    Raises:
+        PerceptionError: The joined prompts need more tokens than the detector takes.
+    """
+    limit = int(getattr(det.model.config, "max_text_len", 256))
+    n_tokens = len(det.processor.tokenizer(text)["input_ids"])
+    if n_tokens > limit:
+        raise PerceptionError(
+            f"the prompts make {n_tokens} text tokens, more than the detector's limit of "
+            f"{limit}; send fewer or shorter prompts"
+        )

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from optisight.errors import ConfigError, ReasonerError
+from optisight.server.cancel import CancelToken, RequestCancelledError, stopping_criteria
 from optisight.server.runtime import (
     check_model_path,
     load_error,
@@ -33,7 +34,32 @@ from optisight.server.runtime import (
 
 logger = logging.getLogger(__name__)
 
+
+class TokenBudgetError(ReasonerError):
+    """The prompt plus the asked-for generation exceed the server's per-request token budget.
+
+    Attributes:
+        prompt_tokens: Tokens in the prompt (text plus image tokens).
+        max_new_tokens: Generation limit the request asked for.
+        budget: The server's limit (``--max-total-tokens``).
+    """
+
+    def __init__(self, prompt_tokens: int, max_new_tokens: int, budget: int) -> None:
+        self.prompt_tokens, self.max_new_tokens, self.budget = prompt_tokens, max_new_tokens, budget
+        super().__init__(
+            f"the prompt has {prompt_tokens} tokens and asks for up to {max_new_tokens} more; "
+            f"the server's limit is {budget} tokens per request (prompt + generation, "
+            "--max-total-tokens); send a shorter prompt or a smaller max_tokens"
+        )
+
+
 _MOONDREAM_TYPES = frozenset({"moondream", "moondream1", "moondream2", "moondream3"})
+
+
+@dataclass(frozen=True)
+class _Limits:
+    token_budget: int | None
+    cancel: CancelToken | None
 
 
 @dataclass(frozen=True)
@@ -189,6 +215,8 @@ class VlmBackend:
         temperature: float = 0.0,
         top_p: float = 1.0,
         seed: int | None = None,
+        token_budget: int | None = None,
+        cancel: CancelToken | None = None,
     ) -> Generation:
         """Generate one reply.
 
@@ -199,19 +227,28 @@ class VlmBackend:
             temperature: 0 for greedy decoding; > 0 samples.
             top_p: Nucleus sampling mass (sampling only).
             seed: Seeds torch before sampling, for repeatable samples.
+            token_budget: Most prompt + generated tokens allowed; ``None``: no limit.
+            cancel: Checked between generated tokens; generation stops once it is cancelled.
 
         Raises:
+            TokenBudgetError: The prompt plus ``max_new_tokens`` exceed ``token_budget``.
+            RequestCancelledError: ``cancel`` was cancelled (the partial reply is discarded).
             ReasonerError: The model failed on the input.
         """
         turns = [self._prepare_turn(m) for m in messages]
         with self._lock, torch.inference_mode():
+            if cancel is not None:
+                cancel.raise_if_cancelled()
             if seed is not None:
                 torch.manual_seed(seed)
             try:
                 if self.kind == "moondream":
                     return self._moondream(turns, max_new_tokens, temperature)
-                return self._standard(turns, max_new_tokens, temperature, top_p)
-            except (RuntimeError, ValueError, IndexError, TypeError) as exc:
+                limits = _Limits(token_budget, cancel)
+                return self._standard(turns, max_new_tokens, temperature, top_p, limits)
+            except (TokenBudgetError, RequestCancelledError):
+                raise
+            except (RuntimeError, ValueError, IndexError, TypeError, OverflowError) as exc:
                 raise ReasonerError(f"VLM {self.model_id!r} failed: {exc}") from exc
 
     def _prepare_turn(self, message: dict[str, Any]) -> dict[str, Any]:
@@ -225,7 +262,12 @@ class VlmBackend:
         return {"role": message["role"], "content": parts}
 
     def _standard(
-        self, turns: list[dict[str, Any]], max_new_tokens: int, temperature: float, top_p: float
+        self,
+        turns: list[dict[str, Any]],
+        max_new_tokens: int,
+        temperature: float,
+        top_p: float,
+        limits: _Limits,
     ) -> Generation:
         inputs = self.processor.apply_chat_template(
             turns,
@@ -244,13 +286,19 @@ class VlmBackend:
             )
             for k, v in inputs.items()
         }
+        n_in = int(inputs["input_ids"].shape[1])
+        if limits.token_budget is not None and n_in + max_new_tokens > limits.token_budget:
+            raise TokenBudgetError(n_in, max_new_tokens, limits.token_budget)
         kw: dict[str, Any] = {"max_new_tokens": max_new_tokens}
+        if limits.cancel is not None:
+            kw["stopping_criteria"] = stopping_criteria(limits.cancel)
         if temperature > 0:
             kw.update(do_sample=True, temperature=temperature, top_p=top_p)
         else:
             kw.update(do_sample=False, temperature=None, top_p=None, top_k=None)
         out = self.model.generate(**inputs, **kw)
-        n_in = inputs["input_ids"].shape[1]
+        if limits.cancel is not None:
+            limits.cancel.raise_if_cancelled()
         new = out[0, n_in:]
         text = self.tokenizer.decode(new, skip_special_tokens=True)
         eos = self.model.generation_config.eos_token_id
