@@ -157,12 +157,12 @@ def _text_cases(model: str, rng: np.random.Generator, image: str) -> list[Hostil
     for v in ["NaN", "Infinity", "-1", "2", '"high"']:
         raw = f'{{"image": "{image}", "prompts": ["door"], "box_threshold": {v}}}'.encode()
         cases.append(HostileCase(f"ground/threshold/{v}", GROUND, raw))
-    for v in [0, -5, 10**9, 2**40]:
+    for n in [0, -5, 10**9, 2**40]:
         cases.append(
             HostileCase(
-                f"ground/max-det/{v}",
+                f"ground/max-det/{n}",
                 GROUND,
-                _enc({"image": image, "prompts": ["door"], "max_detections": v}),
+                _enc({"image": image, "prompts": ["door"], "max_detections": n}),
             )
         )
     return cases

@@ -100,3 +100,49 @@ def test_models_make_tiny_parser() -> None:
     assert args.func is models_cli.make_tiny and args.which == ["sam", "sam3"]
     with pytest.raises(SystemExit):
         parser.parse_args(["models", "make-tiny", "--out", "d", "--which", "gpt"])
+
+
+def test_an_empty_token_is_refused_from_every_source(tmp_path, monkeypatch) -> None:
+    monkeypatch.delenv(serve_cli.TOKEN_ENV, raising=False)
+    with pytest.raises(ConfigError, match="empty"):
+        _parse("--token", "")  # --token "$UNSET_VARIABLE"
+    blank = tmp_path / "blank"
+    blank.write_text("\n")
+    with pytest.raises(ConfigError, match="empty"):
+        _parse("--token-file", str(blank))
+    monkeypatch.setenv(serve_cli.TOKEN_ENV, "  ")
+    with pytest.raises(ConfigError, match="empty"):
+        _parse()
+    with pytest.raises(ConfigError, match="empty"):
+        ServerSettings(token="")
+
+
+def test_token_from_file_or_environment_never_needs_the_command_line(tmp_path, monkeypatch):
+    monkeypatch.delenv(serve_cli.TOKEN_ENV, raising=False)
+    secret = tmp_path / "token"
+    secret.write_text("s3cret-from-file\n")
+    assert _parse("--token-file", str(secret)).token == "s3cret-from-file"
+    monkeypatch.setenv(serve_cli.TOKEN_ENV, "s3cret-from-env")
+    assert _parse().token == "s3cret-from-env"
+    assert _parse("--token-file", str(secret)).token == "s3cret-from-file"  # file wins
+    with pytest.raises(ConfigError, match="not both"):
+        _parse("--token", "a", "--token-file", str(secret))
+    with pytest.raises(ConfigError, match="cannot read"):
+        _parse("--token-file", str(tmp_path / "missing"))
+
+
+def test_binding_beyond_loopback_warns_loudly() -> None:
+    from optisight.server.settings import exposure_warning
+
+    assert exposure_warning(ServerSettings()) is None
+    warning = exposure_warning(ServerSettings(host="0.0.0.0", token="t"))
+    assert warning is not None and "cleartext" in warning and "0.0.0.0" in warning
+    with pytest.raises(ConfigError, match="without --token"):
+        ServerSettings(host="0.0.0.0")
+
+
+def test_budget_and_body_timeout_flags_reach_the_settings() -> None:
+    s = _parse("--max-total-tokens", "1000", "--body-timeout-s", "2.5")
+    assert (s.max_total_tokens, s.body_timeout_s) == (1000, 2.5)
+    with pytest.raises(ConfigError, match="max_total_tokens"):
+        _parse("--max-total-tokens", "10")  # below the default generation limit
