@@ -42,6 +42,10 @@ def register(subparsers: Any) -> None:
     p.add_argument("--force-new", action="store_true",
                    help="move a previous evaluation in --out aside and start over")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--wait", action="store_true",
+                   help="if another eval is writing to --out, wait for it instead of refusing")
+    p.add_argument("--verify", action="store_true",
+                   help="afterwards check every record and trace in --out (exit 1 if damaged)")
     p.add_argument("--no-artefacts", action="store_true",
                    help="skip the per-episode trajectory.png (faster)")
     add_agent_options(p)
@@ -74,7 +78,13 @@ def _eval(args: argparse.Namespace) -> int:
         retry_errors=args.retry_errors,
         force_new=args.force_new,
         on_episode_end=hook,
+        wait=args.wait,
     )
+    if args.verify:
+        from optisight.cli.verify import print_report
+
+        if not print_report(Path(args.out)):
+            return 1
     s = summarize(records)
     o = s.overall
     rate = o.success_rate_pct

@@ -26,6 +26,7 @@ COMMANDS: tuple[str, ...] = (
     "perceive",
     "serve",
     "models",
+    "verify",
 )
 """Subcommand modules under ``optisight.cli``, in help order."""
 

@@ -30,7 +30,9 @@ from pathlib import Path
 from typing import Any
 
 from optisight.errors import ConfigError, MissingExtraError
+from optisight.evaluation.atomic import atomic_dir
 from optisight.evaluation.config import RunConfig
+from optisight.evaluation.lifeline import die_with_parent
 from optisight.evaluation.records import EpisodeRecord, config_hash
 
 log = logging.getLogger(__name__)
@@ -104,7 +106,8 @@ def execute_episode(task: EpisodeTask) -> str:
 
         scenario = get_scenario(task.scenario_id)
         hooks = EpisodeHooks(on_end=task.on_end)
-        record = run_episode(scenario, task.seed, task.config, task.episode_dir, hooks)
+        with atomic_dir(task.episode_dir) as partial:  # appears only when complete
+            record = run_episode(scenario, task.seed, task.config, partial, hooks)
     except Exception:  # one failing episode must not stop the others
         record = error_record(task, traceback.format_exc())
     return record.to_json()
@@ -126,8 +129,9 @@ def run_inline(tasks: Sequence[EpisodeTask], on_record: RecordSink) -> None:
         on_record(_decode(execute_episode(task)))
 
 
-def _worker_main(conn: Connection, render_threads: int) -> None:
+def _worker_main(conn: Connection, render_threads: int, parent_pid: int) -> None:
     """A pool worker: receive a task, send back its record line, until ``None`` arrives."""
+    die_with_parent(parent_pid)  # never outlive a kill -9 of the parent
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles ^C and terminates us
     os.environ.setdefault("MUJOCO_GL", "egl")
     # Mesa's CPU rasterizer (llvmpipe) starts one thread per core in every process; with several
@@ -149,7 +153,7 @@ class _Worker:
     def __init__(self, ctx: Any, render_threads: int) -> None:
         self.conn, child = ctx.Pipe(duplex=True)
         self.process = ctx.Process(
-            target=_worker_main, args=(child, render_threads), daemon=True
+            target=_worker_main, args=(child, render_threads, os.getpid()), daemon=True
         )
         self.process.start()
         child.close()

@@ -9,7 +9,10 @@ Layout of an evaluation folder ``DIR``::
 Re-running with the same ``DIR`` skips every ``(scenario, seed)`` already in ``results.jsonl``
 (a crashed episode counts as finished unless ``retry_errors``); a different configuration is
 refused with an :class:`~optisight.errors.EvaluationError` naming the keys that differ.
-Only the parent process writes ``results.jsonl`` (append + flush per record).
+Only the parent process writes ``results.jsonl`` (append + flush per record). One evaluation at
+a time holds ``DIR`` (:mod:`~optisight.evaluation.outdir_lock`; a second refuses, or waits with
+``wait=True``), and each episode folder appears only when complete
+(:mod:`~optisight.evaluation.atomic`).
 """
 
 from __future__ import annotations
@@ -26,8 +29,10 @@ from typing import TYPE_CHECKING, Any
 
 from optisight.errors import EvaluationError
 from optisight.evaluation.aggregate import dedupe_latest
+from optisight.evaluation.atomic import sweep_partials
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.executors import ArtefactHook, EpisodeTask, make_executor
+from optisight.evaluation.outdir_lock import locks_out_dir
 from optisight.evaluation.records import EpisodeRecord, config_hash
 
 if TYPE_CHECKING:
@@ -178,6 +183,7 @@ def _seeds_of(scenario: Scenario, seeds: Sequence[int] | int | None) -> list[int
     return [int(s) for s in seeds]
 
 
+@locks_out_dir
 def run_suite(
     scenarios: Sequence[Scenario | str],
     seeds: Sequence[int] | int | None,
@@ -192,6 +198,7 @@ def run_suite(
     retry_errors: bool = False,
     force_new: bool = False,
     on_episode_end: ArtefactHook | None = None,
+    wait: bool = False,
 ) -> list[EpisodeRecord]:
     """Run every ``(scenario, seed)`` episode and return the records of all of them.
 
@@ -210,13 +217,15 @@ def run_suite(
         force_new: Move an existing evaluation in ``out_dir`` aside instead of resuming it.
         on_episode_end: Artefact hook for every episode (e.g.
             :func:`optisight.reports.episode.episode_artefacts`).
+        wait: When another evaluation holds ``out_dir``, wait for it instead of refusing.
 
     Returns:
         The latest record of every requested episode, in scenario then seed order (previous
         records included).
 
     Raises:
-        EvaluationError: The folder holds an evaluation with another configuration.
+        EvaluationError: The folder holds an evaluation with another configuration, or another
+            evaluation is running in it (and ``wait`` is off).
         KeyboardInterrupt: After a clean stop; finished records are kept.
     """
     out = Path(out_dir)
@@ -228,6 +237,7 @@ def run_suite(
         log.warning("previous evaluation moved to %s", _archive(out))
     previous = read_results(out)
     _check_compatible(out, identity, chash, previous)
+    sweep_partials(out / EPISODES_DIR)
 
     resolved = list({sc.id: sc for sc in _resolve(scenarios)}.values())  # no duplicates
     wanted = [(sc, seed) for sc in resolved for seed in dict.fromkeys(_seeds_of(sc, seeds))]
