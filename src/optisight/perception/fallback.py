@@ -4,6 +4,13 @@ Used to keep an episode going when the perception server is down or misbehaving:
 recorded (the error is re-raised only if the fallback fails too) and the weight-free grounder
 answers instead. After ``cooldown_calls`` failures in a row the primary is skipped for that many
 calls before it is tried again, so a dead server does not cost a timeout at every step.
+
+Counting: :attr:`FallbackGrounder.last_error` describes **this** call only. It is set when the
+call reached the primary and the primary failed, and ``None`` both after a primary success and
+for calls answered by the fallback during the cool-down (they never reached the primary), so
+the trace's ``grounder_call.error`` and the record's ``grounder_errors`` count exactly the
+failed primary attempts. :attr:`FallbackGrounder.primary_calls` and
+:attr:`FallbackGrounder.skipped_calls` count the two kinds of call.
 """
 
 from __future__ import annotations
@@ -23,7 +30,10 @@ class FallbackGrounder:
 
     Attributes:
         failures: Primary failures so far (``(step, "Type: message")``), for the trace.
-        last_error: The most recent primary failure message, or ``None`` after a success.
+        last_error: The primary's failure message of the latest call, or ``None`` when that
+            call succeeded at the primary or skipped it (cool-down).
+        primary_calls: Calls that reached the primary.
+        skipped_calls: Calls answered by the fallback without trying the primary.
     """
 
     def __init__(self, primary: Grounder, fallback: Grounder, cooldown_calls: int = 5) -> None:
@@ -34,6 +44,8 @@ class FallbackGrounder:
         self.cooldown_calls = cooldown_calls
         self.failures: list[tuple[int, str]] = []
         self.last_error: str | None = None
+        self.primary_calls = 0
+        self.skipped_calls = 0
         self._skip = 0
         self._streak = 0
 
@@ -41,7 +53,10 @@ class FallbackGrounder:
         """Detections from the primary, or from the fallback if the primary fails."""
         if self._skip > 0:
             self._skip -= 1
+            self.skipped_calls += 1
+            self.last_error = None  # this call never reached the primary
             return self.fallback.detect(observation, prompts)
+        self.primary_calls += 1
         try:
             dets = self.primary.detect(observation, prompts)
         except OptiSightError as exc:
