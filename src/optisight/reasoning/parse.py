@@ -39,6 +39,7 @@ from optisight.reasoning.schema import (
     clean_reasoning,
     normalize_box,
 )
+from optisight.reasoning.tags import first_tag, strip_tag_blocks
 
 log = logging.getLogger(__name__)
 
@@ -48,10 +49,8 @@ MAX_PARSE_CHARS = 20_000
 BARE_ANSWER_MAX_WORDS = 16
 """A reply longer than this (in words) is prose, not a bare yes/no answer."""
 
-_THINK_BLOCK = re.compile(r"<think>.*?</think>", re.DOTALL | re.IGNORECASE)
 _NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
-_BOX_TAG = re.compile(r"<box>(.*?)</box>", re.DOTALL | re.IGNORECASE)
-_CMD_TAG = re.compile(r"<(cmd|command|action)>(.*?)</\1>", re.DOTALL | re.IGNORECASE)
+_CMD_TAGS = ("cmd", "command", "action")
 _KEY_ALTERNATION = "|".join(
     re.escape(k).replace("_", "[ _-]?") for k in sorted(vocab.ALL_KEYS, key=len, reverse=True)
 )
@@ -173,7 +172,7 @@ def _prepare(text: Any) -> str:
     if isinstance(text, bytes):
         text = text.decode("utf-8", errors="replace")
     t = str(text)[:MAX_PARSE_CHARS]
-    t = _THINK_BLOCK.sub(" ", t)
+    t = strip_tag_blocks(t, "think")
     if "</think>" in t.lower():  # an opening tag the server swallowed
         t = t[t.lower().rfind("</think>") + len("</think>") :]
     return t.strip()
@@ -336,14 +335,14 @@ def _from_key_values(text: str, boxes: _BoxReader) -> _Fields | None:
             f.action = vocab.match_action(value)
         elif key in vocab.REASON_KEYS and not f.reasoning:
             f.reasoning = value
-    tag = _BOX_TAG.search(text)
+    tag = first_tag(text, "box")
     if tag is not None and f.box is None:
         f.box_given = True
-        f.box = _as_box(tag.group(1), boxes)
-    cmd = _CMD_TAG.search(text)
-    if cmd is not None and f.action is None:
+        f.box = _as_box(tag[1], boxes)
+    cmds = [c for c in (first_tag(text, name) for name in _CMD_TAGS) if c is not None]
+    if cmds and f.action is None:
         f.action_given = True
-        f.action = vocab.match_action(cmd.group(2))
+        f.action = vocab.match_action(min(cmds)[1])
     return f if f.understood else None
 
 
