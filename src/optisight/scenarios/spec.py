@@ -11,7 +11,9 @@ A wall runs from ``start`` to ``end``; positions along it (``center_m``) are mea
 
 Load files with :func:`load_scene` / :func:`scene_from_dict`; a malformed description raises
 :class:`~optisight.errors.SceneSpecError` naming the offending field, e.g.
-``walls.2.openings.0.width_m: Input should be greater than 0``.
+``walls.2.openings.0.width_m: Input should be greater than 0``. Numbers must be finite and
+within the sanity limits of :mod:`optisight.scenarios.spec_limits` (coordinates within 200 m
+of the origin, a scene at most 200 m across, at most 4096 items per list).
 """
 
 from __future__ import annotations
@@ -25,6 +27,14 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from optisight.errors import SceneSpecError
+from optisight.scenarios.spec_limits import (
+    MAX_ITEMS,
+    Extent,
+    Point2,
+    Point3,
+    repeated_names,
+    span_problem,
+)
 
 SCHEMA_VERSION = 1
 
@@ -41,7 +51,7 @@ LeafKind = Literal["none", "open_left", "open_right"]
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 class RoomSpec(_Spec):
@@ -55,7 +65,7 @@ class RoomSpec(_Spec):
     """
 
     name: str = Field(min_length=1)
-    polygon: list[Vec2] = Field(min_length=3)
+    polygon: list[Point2] = Field(min_length=3, max_length=MAX_ITEMS)
     floor_material: str = "wood_floor"
     is_start: bool = False
 
@@ -128,12 +138,12 @@ class WallSpec(_Spec):
     """
 
     name: str = Field(min_length=1)
-    start: Vec2
-    end: Vec2
+    start: Point2
+    end: Point2
     thickness_m: float = Field(default=0.12, gt=0, le=1.0)
     height_m: float = Field(default=2.6, gt=0, le=10.0)
     material: str = "paint_beige"
-    openings: list[OpeningSpec] = Field(default_factory=list)
+    openings: list[OpeningSpec] = Field(default_factory=list, max_length=MAX_ITEMS)
 
     @property
     def length_m(self) -> float:
@@ -162,21 +172,27 @@ class WallSpec(_Spec):
         if length < 1e-3:
             raise ValueError("wall has zero length")
         spans = sorted(
-            (o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in self.openings
+            ((o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in self.openings),
+            key=lambda span: (span[0], span[1]),  # never compare the specs themselves
         )
-        prev_end = 0.0
+        prev_end, prev_name = 0.0, ""
         for lo, hi, o in spans:
-            if lo < prev_end + 0.02 or hi > length - 0.02:
+            if lo < prev_end + 0.02 and prev_name:
                 raise ValueError(
-                    f"opening {o.name!r} spans [{lo:.2f}, {hi:.2f}] m, which overlaps another "
-                    f"opening or leaves the wall (length {length:.2f} m)"
+                    f"opening {o.name!r} spans [{lo:.2f}, {hi:.2f}] m, which overlaps opening "
+                    f"{prev_name!r} (ending at {prev_end:.2f} m); move or narrow one of them"
+                )
+            if lo < 0.02 or hi > length - 0.02:
+                raise ValueError(
+                    f"opening {o.name!r} spans [{lo:.2f}, {hi:.2f}] m, which leaves the wall "
+                    f"(length {length:.2f} m)"
                 )
             if o.sill_m + o.height_m > self.height_m - 0.02:
                 raise ValueError(
                     f"opening {o.name!r} is {o.sill_m + o.height_m:.2f} m tall, more than the "
                     f"wall height {self.height_m:.2f} m allows"
                 )
-            prev_end = hi
+            prev_end, prev_name = hi, o.name
         return self
 
 
@@ -198,9 +214,9 @@ class ObjectSpec(_Spec):
     name: str = Field(min_length=1)
     kind: ObjectKind
     label: str = Field(min_length=1)
-    position: Vec2
+    position: Point2
     yaw_deg: float = 0.0
-    size: Vec3
+    size: tuple[Extent, Extent, Extent]
     color: RGB = (0.55, 0.4, 0.3)
     material: str | None = None
 
@@ -249,9 +265,9 @@ class GlassSpec(_Spec):
     """A free-standing glass pane from ``start`` to ``end``: see-through but solid."""
 
     name: str = Field(min_length=1)
-    start: Vec2
-    end: Vec2
-    height_m: float = Field(default=2.0, gt=0)
+    start: Point2
+    end: Point2
+    height_m: float = Field(default=2.0, gt=0, le=50.0)
     thickness_m: float = Field(default=0.02, gt=0)
     bottom_m: float = Field(default=0.0, ge=0)
 
@@ -262,7 +278,7 @@ class LightSpec(_Spec):
 
     name: str = Field(min_length=1)
     kind: Literal["spot", "directional"] = "spot"
-    position: Vec3
+    position: Point3
     direction: Vec3 = (0.0, 0.0, -1.0)
     diffuse: RGB = (0.6, 0.6, 0.6)
     cast_shadow: bool = False
@@ -286,12 +302,12 @@ class SceneSpec(_Spec):
 
     schema_version: Literal[1] = 1
     name: str = Field(min_length=1)
-    rooms: list[RoomSpec] = Field(min_length=1)
-    walls: list[WallSpec] = Field(min_length=1)
-    objects: list[ObjectSpec] = Field(default_factory=list)
-    decor: list[DecorSpec] = Field(default_factory=list)
-    glass: list[GlassSpec] = Field(default_factory=list)
-    lights: list[LightSpec] = Field(default_factory=list)
+    rooms: list[RoomSpec] = Field(min_length=1, max_length=MAX_ITEMS)
+    walls: list[WallSpec] = Field(min_length=1, max_length=MAX_ITEMS)
+    objects: list[ObjectSpec] = Field(default_factory=list, max_length=MAX_ITEMS)
+    decor: list[DecorSpec] = Field(default_factory=list, max_length=MAX_ITEMS)
+    glass: list[GlassSpec] = Field(default_factory=list, max_length=MAX_ITEMS)
+    lights: list[LightSpec] = Field(default_factory=list, max_length=MAX_ITEMS)
     ceiling: bool = True
 
     @model_validator(mode="after")
@@ -310,9 +326,12 @@ class SceneSpec(_Spec):
             + [d.name for d in self.decor]
             + [g.name for g in self.glass]
         )
-        dup = sorted({n for n in names if names.count(n) > 1})
+        dup = repeated_names(names)
         if dup:
             raise ValueError(f"names must be unique, repeated: {dup}")
+        span = span_problem(self.bounds())
+        if span:
+            raise ValueError(span)
         walls = {w.name: w for w in self.walls}
         for d in self.decor:
             if d.wall not in walls:
@@ -402,9 +421,14 @@ def load_scene(path: str | Path) -> SceneSpec:
     """Load a scene from a JSON (or YAML) file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise SceneSpecError(f"cannot read scene file {p}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise SceneSpecError(
+            f"{p}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+            "save the scene file as UTF-8"
+        ) from None
     try:
         if p.suffix in (".yaml", ".yml"):
             import yaml
