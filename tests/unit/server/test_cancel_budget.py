@@ -84,3 +84,12 @@ def test_token_budget_counts_prompt_plus_generation(vlm) -> None:
         vlm.generate(_messages(), max_new_tokens=5, token_budget=budget)
     assert info.value.prompt_tokens == fits.prompt_tokens and info.value.budget == budget
     assert f"limit is {budget} tokens" in str(info.value)
+
+
+def test_a_text_too_long_for_any_tokenization_is_refused_before_tokenizing(vlm) -> None:
+    from optisight.server.models.vlm import TokenBudgetError
+
+    limit = 64
+    text = "x" * (vlm.max_token_chars * limit + 1)  # more than `limit` tokens, whatever the vocab
+    with pytest.raises(TokenBudgetError, match="at least"):
+        vlm.generate(_messages(text), max_new_tokens=1, token_budget=limit)

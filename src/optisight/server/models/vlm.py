@@ -44,10 +44,13 @@ class TokenBudgetError(ReasonerError):
         budget: The server's limit (``--max-total-tokens``).
     """
 
-    def __init__(self, prompt_tokens: int, max_new_tokens: int, budget: int) -> None:
+    def __init__(
+        self, prompt_tokens: int, max_new_tokens: int, budget: int, at_least: bool = False
+    ) -> None:
         self.prompt_tokens, self.max_new_tokens, self.budget = prompt_tokens, max_new_tokens, budget
+        many = f"at least {prompt_tokens}" if at_least else str(prompt_tokens)
         super().__init__(
-            f"the prompt has {prompt_tokens} tokens and asks for up to {max_new_tokens} more; "
+            f"the prompt has {many} tokens and asks for up to {max_new_tokens} more; "
             f"the server's limit is {budget} tokens per request (prompt + generation, "
             "--max-total-tokens); send a shorter prompt or a smaller max_tokens"
         )
@@ -128,6 +131,7 @@ class VlmBackend:
         self.device = resolve_device(config.device)
         self.dtype = resolve_dtype(config.dtype, self.device, prefer_bf16=True)
         self._lock = threading.Lock()
+        self._max_token_chars: int | None = None
         check_model_path(config.model)
         self.kind = self._detect_kind()
         if self.kind == "moondream":
@@ -269,6 +273,8 @@ class VlmBackend:
         top_p: float,
         limits: _Limits,
     ) -> Generation:
+        if limits.token_budget is not None:
+            self._check_chars(turns, max_new_tokens, limits.token_budget)
         inputs = self.processor.apply_chat_template(
             turns,
             add_generation_prompt=True,
@@ -310,6 +316,25 @@ class VlmBackend:
             completion_tokens=len(new),
             finish_reason="stop" if finished or len(new) < max_new_tokens else "length",
         )
+
+    @property
+    def max_token_chars(self) -> int:
+        """Longest vocabulary entry in characters: no token stands for more characters."""
+        if self._max_token_chars is None:
+            vocab = self.tokenizer.get_vocab() if hasattr(self.tokenizer, "get_vocab") else {}
+            self._max_token_chars = max((len(k) for k in vocab), default=0) or 1_000_000
+        return self._max_token_chars
+
+    def _check_chars(self, turns: list[dict[str, Any]], max_new_tokens: int, budget: int) -> None:
+        """Refuse, before tokenizing, a text that cannot fit the budget however it tokenizes.
+
+        A token decodes to at most :attr:`max_token_chars` characters, so a text of ``n``
+        characters has at least ``n / max_token_chars`` tokens.
+        """
+        chars = sum(len(p["text"]) for t in turns for p in t["content"] if p["type"] == "text")
+        at_least = chars // self.max_token_chars
+        if at_least + max_new_tokens > budget:
+            raise TokenBudgetError(at_least, max_new_tokens, budget, at_least=True)
 
     def _moondream(
         self, turns: list[dict[str, Any]], max_new_tokens: int, temperature: float
