@@ -170,7 +170,8 @@ class GuardMiddleware:
             if len(body) > self.max_body_bytes:
                 raise _RefusedError(413, self._too_big(), {"Connection": "close"})
         data = bytes(body)
-        depth = json_depth(data.decode("utf-8", errors="replace"))
+        bracket_count = data.count(b"{") + data.count(b"[")
+        depth = json_depth(data) if bracket_count > MAX_JSON_DEPTH else 0
         if depth > MAX_JSON_DEPTH:
             raise _RefusedError(
                 422,

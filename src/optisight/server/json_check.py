@@ -20,8 +20,10 @@
 from __future__ import annotations
 
 import json
+import re
 from typing import Any
 
+import numpy as np
 from jsonschema import Draft202012Validator, validators
 from jsonschema.exceptions import SchemaError as _JsonSchemaError
 
@@ -51,26 +53,30 @@ def _nullable_type(validator: Any, types: Any, instance: Any, schema: dict[str, 
 _Validator = validators.extend(Draft202012Validator, {"type": _nullable_type})
 
 
-def json_depth(text: str) -> int:
-    """Deepest ``{``/``[`` nesting in ``text``, skipping string literals (one linear pass)."""
-    depth = best = 0
-    in_str = escaped = False
-    for ch in text:
-        if in_str:
-            if escaped:
-                escaped = False
-            elif ch == "\\":
-                escaped = True
-            elif ch == '"':
-                in_str = False
-        elif ch == '"':
-            in_str = True
-        elif ch in "{[":
-            depth += 1
-            best = max(best, depth)
-        elif ch in "}]":
-            depth = max(0, depth - 1)
-    return best
+_STRING_LITERAL = re.compile(rb'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
+_NOT_BRACKETS = bytes(b for b in range(256) if b not in b"{}[]")
+
+
+def json_depth(text: str | bytes) -> int:
+    """Deepest ``{``/``[`` nesting in ``text``, skipping string literals.
+
+    Linear and at C speed (a regular expression drops the string literals, ``bytes.translate``
+    keeps only the brackets, numpy sums them). A stray closing bracket does not hide the
+    nesting that follows it.
+
+    >>> json_depth("]]]][[[[1]]]]"), json_depth("{}"), json_depth('"[[["')
+    (4, 1, 0)
+    """
+    data = text.encode("utf-8", "surrogatepass") if isinstance(text, str) else text
+    if data.count(b"{") + data.count(b"[") <= 1:
+        return data.count(b"{") + data.count(b"[")
+    brackets = _STRING_LITERAL.sub(b"", data).translate(None, _NOT_BRACKETS)
+    if not brackets:
+        return 0
+    codes = np.frombuffer(brackets, dtype=np.uint8)
+    level = np.cumsum(np.where((codes == ord("{")) | (codes == ord("[")), 1, -1))
+    floor = np.minimum(np.minimum.accumulate(level), 0)  # a stray closer does not go below 0
+    return int((level - floor).max())
 
 
 def extract_json(text: str, max_depth: int = MAX_JSON_DEPTH) -> Any:
