@@ -141,8 +141,13 @@ def _raw_cases(url: str, out: dict[str, Any], hang_s: float, body_timeout_s: flo
         _expect(out, f"stall {i}", reply, took, body_timeout_s + hang_s, b"408")
     token = TOKEN.encode()
     # Surrounding whitespace is not part of an HTTP header value (RFC 9110 OWS): accepted.
-    for value, status in ((b"Bearer ", b"401"), (b"Bearer \xff\xfe", b"401"),
-                          (b"Bearer " + token + b"\x00", b"401"), (b"Bearer " + token + b" ", b"200")):  # fmt: skip
+    variants = [
+        (b"Bearer ", b"401"),
+        (b"Bearer \xff\xfe", b"401"),
+        (b"Bearer " + token + b"\x00", b"401"),
+        (b"Bearer " + token + b" ", b"200"),
+    ]
+    for value, status in variants:
         req = b"GET /info HTTP/1.1\r\nHost: x\r\nAuthorization: " + value + b"\r\n\r\n"
         reply, took = _raw(url, req, 10.0)
         _expect(out, f"auth {value!r}", reply, took, hang_s, status)
