@@ -144,7 +144,7 @@ def _raw_cases(url: str, out: dict[str, Any], hang_s: float, body_timeout_s: flo
     variants = [
         (b"Bearer ", b"401"),
         (b"Bearer \xff\xfe", b"401"),
-        (b"Bearer " + token + b"\x00", b"401"),
+        (b"Bearer " + token + b"\x00", b"400"),  # not a legal header byte: h11 refuses it
         (b"Bearer " + token + b" ", b"200"),
     ]
     for value, status in variants:
