@@ -101,9 +101,11 @@ def _ground_body(**kw) -> dict:
     }
 
 
-def test_health_is_open_and_lists_models(http, tiny) -> None:
-    body = http.get("/health").json()
-    assert body["status"] == "ok" and body["api_version"] == "1"
+def test_health_is_open_but_only_the_token_shows_the_models(http, tiny) -> None:
+    health = http.get("/health")
+    assert health.json() == {"status": "ok"} and str(tiny["qwen3_5"]) not in health.text
+    body = http.get("/info", headers=AUTH).json()
+    assert body["api_version"] == "1"
     assert body["models"] == {
         "vlm": str(tiny["qwen3_5"]),
         "detector": DEFAULT_DETECTOR,
@@ -243,7 +245,7 @@ def test_concurrency_limit_gives_503_without_queueing(http, server) -> None:
     thread = threading.Thread(target=slow)
     thread.start()
     deadline = time.monotonic() + 30.0
-    while http.get("/health").json()["in_flight"] < 1:
+    while http.get("/info", headers=AUTH).json()["in_flight"] < 1:
         assert time.monotonic() < deadline, "the delayed request never started"
         time.sleep(0.05)
     busy = http.post("/v1/ground", headers=AUTH, json=_ground_body())

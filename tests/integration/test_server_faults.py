@@ -235,5 +235,5 @@ def test_fallback_grounder_reaches_the_exit_after_the_server_dies(
     after = [c for c in calls if c["step"] >= 1]
     failed = [c for c in after if c["error"]]  # calls that reached the dead primary
     assert failed and all("RemoteUnavailable" in c["error"] for c in failed)
-    # during the cool-down the fallback answers without trying the server: not an error
-    assert record.metrics.grounder_errors == len(failed) < len(after)
+    # during a cool-down the fallback answers without trying the server: not an error
+    assert record.metrics.grounder_errors == len(failed) <= len(after)

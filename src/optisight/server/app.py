@@ -5,7 +5,8 @@ Endpoints:
 * ``GET /health`` — liveness only, ``{"status": "ok"}`` (no token needed, so it reveals
   nothing else: no model ids or paths).
 * ``GET /info`` — model ids, device, dtype, parameter bytes per model (plus CUDA allocated
-  bytes on a GPU), library versions, wire ``api_version`` and the limits in force.
+  bytes on a GPU), library versions, wire ``api_version``, the limits in force and the model
+  requests in flight.
 * ``GET /v1/models`` and ``POST /v1/chat/completions`` — OpenAI-compatible VLM chat
   (:mod:`optisight.server.chat`); 404 when started with ``--vlm none``.
 * ``POST /v1/ground`` — Grounding DINO + SAM / SAM 2, or SAM 3 (:mod:`optisight.perception.wire`).
@@ -189,7 +190,7 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
 
     @app.get("/info")
     async def info() -> dict[str, Any]:
-        return _info(settings, loaded())
+        return {**_info(settings, loaded()), "in_flight": limiter.in_flight}
 
     @app.get("/v1/models")
     async def list_models() -> dict[str, Any]:
