@@ -132,3 +132,15 @@ def test_verify_passes_a_clean_run_and_names_each_damage(tmp_path):
         capture_output=True, text=True, env={**os.environ},
     )
     assert out.returncode == 1 and json.loads(out.stdout)["damaged"] == report.damaged
+
+
+def test_eval_cli_verifies_its_folder_and_refuses_a_held_one(tmp_path, capsys):
+    from optisight.cli.main import main
+
+    argv = ["eval", "--scenario", SID, "--runs", "1", "--agent", "oracle-path", "--workers",
+            "1", "--no-progress", "--no-artefacts", "--out", str(tmp_path)]
+    with OutDirLock(tmp_path):
+        assert main(argv) == 1
+    assert "another evaluation is writing to" in capsys.readouterr().err
+    assert main([*argv, "--verify", "--wait"]) == 0
+    assert f"{tmp_path}: OK: 1 records, 1 traces checked" in capsys.readouterr().out
