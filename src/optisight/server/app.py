@@ -18,7 +18,6 @@ There is no CORS middleware: browsers on other origins get no access.
 from __future__ import annotations
 
 import logging
-import platform
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -34,7 +33,6 @@ from optisight import __version__
 from optisight.errors import PerceptionError
 from optisight.perception.codec import CodecError
 from optisight.perception.wire import (
-    WIRE_API_VERSION,
     GroundRequest,
     GroundResponse,
     ImageSize,
@@ -46,6 +44,8 @@ from optisight.server.cancel import CancelToken
 from optisight.server.chat import ChatRequest, complete, to_backend_messages
 from optisight.server.guard import ApiError, GuardMiddleware, WorkLimiter
 from optisight.server.images import decode_checked
+from optisight.server.info import model_ids as _model_ids
+from optisight.server.info import server_info as _info
 from optisight.server.settings import ServerSettings, exposure_warning
 
 logger = logging.getLogger(__name__)
@@ -228,21 +228,8 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
             settings.max_new_tokens_limit,
         )
 
-        def job(cancel: CancelToken) -> tuple[dict[str, Any], dict[str, str]]:
-            t0 = time.perf_counter()
-            try:
-                msgs = to_backend_messages(req.messages, MAX_IMAGE_PIXELS)
-            except ValueError as exc:
-                raise ApiError(422, "invalid_request_error", str(exc), param="messages") from None
-            t_decode = (time.perf_counter() - t0) * 1000.0
-            body, headers = _complete(vlm, req, msgs, max_new, settings, cancel)
-            timings = body["optisight"]["timings_ms"]
-            timings["decode"] = t_decode
-            timings["total"] = (time.perf_counter() - t0) * 1000.0
-            return body, headers
-
         body, headers = await limiter.run(
-            job,
+            lambda cancel: _chat_job(vlm, req, max_new, settings, cancel),
             delay=limiter.wants_delay(request.headers),
             is_disconnected=request.is_disconnected,
         )
@@ -258,45 +245,8 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
                 "grounding is disabled: start the server with --detector or --sam3",
             )
 
-        def job(_: CancelToken) -> GroundResponse:
-            t0 = time.perf_counter()
-            try:
-                rgb = decode_checked(req.image, max_pixels=MAX_IMAGE_PIXELS)
-            except CodecError as exc:
-                raise ApiError(422, "invalid_request_error", f"image: {exc}", "image") from None
-            t_decode = (time.perf_counter() - t0) * 1000.0
-            try:
-                out = backend.ground(
-                    rgb,
-                    req.prompts,
-                    box_threshold=req.box_threshold,
-                    text_threshold=req.text_threshold,
-                    return_masks=req.return_masks,
-                    max_detections=req.max_detections,
-                )
-            except PerceptionError as exc:
-                raise ApiError(422, "invalid_request_error", str(exc), "prompts") from None
-            dets = [
-                WireDetection(
-                    label=d.label,
-                    score=d.score,
-                    box_xyxy=d.box_xyxy,
-                    mask=None if d.mask is None else WireMask.from_array(d.mask),
-                )
-                for d in out.detections
-            ]
-            timings = {"decode": t_decode, **out.timings_ms}
-            timings["total"] = (time.perf_counter() - t0) * 1000.0
-            h, w = rgb.shape[:2]
-            return GroundResponse(
-                detections=dets,
-                image_size=ImageSize(width=w, height=h),
-                timings_ms=timings,
-                model=backend.model_ids,
-            )
-
         return await limiter.run(
-            job,
+            lambda _: _ground_job(backend, req),
             delay=limiter.wants_delay(request.headers),
             is_disconnected=request.is_disconnected,
         )
@@ -307,6 +257,62 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
         max_body_bytes=settings.max_request_bytes,
         limiter=limiter,
         body_timeout_s=settings.body_timeout_s,
+    )
+
+
+def _chat_job(
+    vlm: Any, req: ChatRequest, max_new: int, settings: ServerSettings, cancel: CancelToken
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """Decode the images and run validated generation (in a model thread)."""
+    t0 = time.perf_counter()
+    try:
+        msgs = to_backend_messages(req.messages, MAX_IMAGE_PIXELS)
+    except ValueError as exc:
+        raise ApiError(422, "invalid_request_error", str(exc), param="messages") from None
+    t_decode = (time.perf_counter() - t0) * 1000.0
+    body, headers = _complete(vlm, req, msgs, max_new, settings, cancel)
+    timings = body["optisight"]["timings_ms"]
+    timings["decode"] = t_decode
+    timings["total"] = (time.perf_counter() - t0) * 1000.0
+    return body, headers
+
+
+def _ground_job(backend: Any, req: GroundRequest) -> GroundResponse:
+    """Decode the image (after its header passed the limits) and ground (in a model thread)."""
+    t0 = time.perf_counter()
+    try:
+        rgb = decode_checked(req.image, max_pixels=MAX_IMAGE_PIXELS)
+    except CodecError as exc:
+        raise ApiError(422, "invalid_request_error", f"image: {exc}", "image") from None
+    t_decode = (time.perf_counter() - t0) * 1000.0
+    try:
+        out = backend.ground(
+            rgb,
+            req.prompts,
+            box_threshold=req.box_threshold,
+            text_threshold=req.text_threshold,
+            return_masks=req.return_masks,
+            max_detections=req.max_detections,
+        )
+    except PerceptionError as exc:
+        raise ApiError(422, "invalid_request_error", str(exc), "prompts") from None
+    dets = [
+        WireDetection(
+            label=d.label,
+            score=d.score,
+            box_xyxy=d.box_xyxy,
+            mask=None if d.mask is None else WireMask.from_array(d.mask),
+        )
+        for d in out.detections
+    ]
+    timings = {"decode": t_decode, **out.timings_ms}
+    timings["total"] = (time.perf_counter() - t0) * 1000.0
+    h, w = rgb.shape[:2]
+    return GroundResponse(
+        detections=dets,
+        image_size=ImageSize(width=w, height=h),
+        timings_ms=timings,
+        model=backend.model_ids,
     )
 
 
@@ -335,60 +341,6 @@ def _complete(
         )
     except TokenBudgetError as exc:
         raise ApiError(413, "request_too_large", str(exc), param="messages") from None
-
-
-def _model_ids(models: LoadedModels) -> dict[str, str | None]:
-    ids: dict[str, str | None] = {"vlm": None, "detector": None, "segmenter": None, "sam3": None}
-    if models.vlm is not None:
-        ids["vlm"] = models.vlm.model_id
-    if models.grounding is not None:
-        ids.update(models.grounding.model_ids)
-    return ids
-
-
-def _info(settings: ServerSettings, models: LoadedModels) -> dict[str, Any]:
-    import torch
-    import transformers
-
-    memory: list[dict[str, Any]] = []
-    device = dtype = None
-    if models.grounding is not None:
-        memory += models.grounding.memory()
-        device, dtype = models.grounding.device, str(models.grounding.dtype)
-    if models.vlm is not None:
-        memory.append(models.vlm.memory())
-        device, dtype = models.vlm.device, str(models.vlm.dtype)
-    cuda = None
-    if torch.cuda.is_available() and device == "cuda":
-        cuda = {
-            "allocated_bytes": int(torch.cuda.memory_allocated()),
-            "reserved_bytes": int(torch.cuda.memory_reserved()),
-            "device_name": torch.cuda.get_device_name(),
-        }
-    return {
-        "api_version": WIRE_API_VERSION,
-        "models": _model_ids(models),
-        "memory": memory,
-        "device": device,
-        "dtype": dtype,
-        "cuda": cuda,
-        "versions": {
-            "optisight": __version__,
-            "torch": torch.__version__,
-            "transformers": transformers.__version__,
-            "python": platform.python_version(),
-        },
-        "limits": {
-            "max_request_bytes": settings.max_request_bytes,
-            "max_concurrency": settings.max_concurrency,
-            "request_timeout_s": settings.request_timeout_s,
-            "max_image_side": settings.max_image_side,
-            "max_new_tokens": settings.max_new_tokens,
-            "max_total_tokens": settings.max_total_tokens,
-            "body_timeout_s": settings.body_timeout_s,
-            "auth": settings.token is not None,
-        },
-    }
 
 
 def serve(settings: ServerSettings) -> None:
