@@ -60,6 +60,10 @@ def register(subparsers: Any) -> None:
                    help="write Rerun recordings of chosen episodes into DIR (needs the viz extra)")
     p.add_argument("--rerun-episodes", default=None, metavar="ID:SEED,...",
                    help="episodes to record with --rerun-dir (default: those that failed)")
+    p.add_argument("--wait", action="store_true",
+                   help="if another eval is writing to --out, wait for it instead of refusing")
+    p.add_argument("--verify", action="store_true",
+                   help="afterwards check every record and trace in --out (exit 1 if damaged)")
     p.add_argument("--no-artefacts", action="store_true",
                    help="skip the per-episode trajectory.png (faster)")
     add_agent_options(p)
@@ -115,12 +119,18 @@ def _eval(args: argparse.Namespace) -> int:
             force_new=args.force_new,
             on_episode_end=hook,
             on_progress=progress,
+            wait=args.wait,
         )
     finally:
         if progress is not None:
             progress.close()
     if args.rerun_dir is not None:
         _record_rerun(args, scenarios, cfg, records, rerun_wanted)
+    if args.verify:
+        from optisight.cli.verify import print_report
+
+        if not print_report(Path(args.out)):
+            return 1
     s = summarize(records)
     o = s.overall
     rate = o.success_rate_pct

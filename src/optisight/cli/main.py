@@ -33,6 +33,7 @@ COMMANDS: tuple[str, ...] = (
     "perceive",
     "serve",
     "models",
+    "verify",
 )
 """Subcommand modules under ``optisight.cli``, in help order."""
 

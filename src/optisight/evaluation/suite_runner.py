@@ -10,7 +10,10 @@ Layout of an evaluation folder ``DIR``::
 Re-running with the same ``DIR`` skips every ``(scenario, seed)`` already in ``results.jsonl``
 (a crashed episode counts as finished unless ``retry_errors``); a different configuration is
 refused with an :class:`~optisight.errors.EvaluationError` naming the keys that differ.
-Only the parent process writes ``results.jsonl`` (append + flush per record).
+Only the parent process writes ``results.jsonl`` (append + flush per record). One evaluation at
+a time holds ``DIR`` (:mod:`~optisight.evaluation.outdir_lock`; a second refuses, or waits with
+``wait=True``), and each episode folder appears only when complete
+(:mod:`~optisight.evaluation.atomic`).
 """
 
 from __future__ import annotations
@@ -27,8 +30,10 @@ from typing import TYPE_CHECKING, Any
 
 from optisight.errors import EvaluationError
 from optisight.evaluation.aggregate import dedupe_latest
+from optisight.evaluation.atomic import sweep_partials
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.executors import ArtefactHook, EpisodeTask, make_executor
+from optisight.evaluation.outdir_lock import locks_out_dir
 from optisight.evaluation.records import EpisodeRecord, config_hash
 
 if TYPE_CHECKING:
@@ -185,6 +190,7 @@ def _seeds_of(scenario: Scenario, seeds: Sequence[int] | int | None) -> list[int
     return [int(s) for s in seeds]
 
 
+@locks_out_dir
 def run_suite(
     scenarios: Sequence[Scenario],
     seeds: Sequence[int] | int | None,
@@ -200,6 +206,7 @@ def run_suite(
     force_new: bool = False,
     on_episode_end: ArtefactHook | None = None,
     on_progress: Callable[[EpisodeRecord, bool], None] | None = None,
+    wait: bool = False,
 ) -> list[EpisodeRecord]:
     """Run every ``(scenario, seed)`` episode and return the records of all of them.
 
@@ -220,14 +227,16 @@ def run_suite(
             :func:`optisight.reports.episode.episode_artefacts`).
         on_progress: Called with ``(record, resumed)``: first for every episode kept from an
             earlier attempt (``resumed=True``), then as each new episode finishes.
+        wait: When another evaluation holds ``out_dir``, wait for it instead of refusing.
 
     Returns:
         The latest record of every requested episode, in scenario then seed order (previous
         records included).
 
     Raises:
-        EvaluationError: The folder holds an evaluation with another configuration, or a
-            scenario is not a :class:`Scenario` value (e.g. an id string).
+        EvaluationError: The folder holds an evaluation with another configuration, another
+            evaluation is running in it (and ``wait`` is off), or a scenario is not a
+            :class:`Scenario` value (e.g. an id string).
         KeyboardInterrupt: After a clean stop; finished records are kept.
     """
     out = Path(out_dir)
@@ -239,6 +248,7 @@ def run_suite(
         log.warning("previous evaluation moved to %s", _archive(out))
     previous = read_results(out)
     _check_compatible(out, identity, chash, previous)
+    sweep_partials(out / EPISODES_DIR)
 
     resolved = list({sc.id: sc for sc in _check_values(scenarios)}.values())  # no duplicates
     wanted = [(sc, seed) for sc in resolved for seed in dict.fromkeys(_seeds_of(sc, seeds))]

@@ -2,9 +2,11 @@
 
 Endpoints:
 
-* ``GET /health`` — liveness and which models are loaded (no token needed).
+* ``GET /health`` — liveness only, ``{"status": "ok"}`` (no token needed, so it reveals
+  nothing else: no model ids or paths).
 * ``GET /info`` — model ids, device, dtype, parameter bytes per model (plus CUDA allocated
-  bytes on a GPU), library versions, wire ``api_version`` and the limits in force.
+  bytes on a GPU), library versions, wire ``api_version``, the limits in force and the model
+  requests in flight.
 * ``GET /v1/models`` and ``POST /v1/chat/completions`` — OpenAI-compatible VLM chat
   (:mod:`optisight.server.chat`); 404 when started with ``--vlm none``.
 * ``POST /v1/ground`` — Grounding DINO + SAM / SAM 2, or SAM 3 (:mod:`optisight.perception.wire`).
@@ -16,7 +18,6 @@ There is no CORS middleware: browsers on other origins get no access.
 from __future__ import annotations
 
 import logging
-import platform
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -29,10 +30,9 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from optisight import __version__
-from optisight.errors import PerceptionError, ReasonerError
-from optisight.perception.codec import CodecError, decode_image
+from optisight.errors import PerceptionError
+from optisight.perception.codec import CodecError
 from optisight.perception.wire import (
-    WIRE_API_VERSION,
     GroundRequest,
     GroundResponse,
     ImageSize,
@@ -40,9 +40,13 @@ from optisight.perception.wire import (
     WireMask,
     error_body,
 )
+from optisight.server.cancel import CancelToken
 from optisight.server.chat import ChatRequest, complete, to_backend_messages
 from optisight.server.guard import ApiError, GuardMiddleware, WorkLimiter
-from optisight.server.settings import ServerSettings
+from optisight.server.images import decode_checked
+from optisight.server.info import model_ids as _model_ids
+from optisight.server.info import server_info as _info
+from optisight.server.settings import ServerSettings, exposure_warning
 
 logger = logging.getLogger(__name__)
 
@@ -141,9 +145,7 @@ def _install_error_handlers(app: FastAPI) -> None:
     async def _unexpected(_: Request, exc: Exception) -> JSONResponse:
         logger.exception("unhandled error")
         return JSONResponse(
-            error_body(
-                f"internal error ({type(exc).__name__}); see the server log", "server_error"
-            ),
+            error_body(f"the request failed: {type(exc).__name__}: {exc}", "server_error"),
             status_code=500,
         )
 
@@ -184,16 +186,11 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
 
     @app.get("/health")
     async def health() -> dict[str, Any]:
-        return {
-            "status": "ok",
-            "models": _model_ids(loaded()),
-            "in_flight": limiter.in_flight,
-            "api_version": WIRE_API_VERSION,
-        }
+        return {"status": "ok"}
 
     @app.get("/info")
     async def info() -> dict[str, Any]:
-        return _info(settings, loaded())
+        return {**_info(settings, loaded()), "in_flight": limiter.in_flight}
 
     @app.get("/v1/models")
     async def list_models() -> dict[str, Any]:
@@ -231,23 +228,11 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
             settings.max_new_tokens_limit,
         )
 
-        def job() -> tuple[dict[str, Any], dict[str, str]]:
-            t0 = time.perf_counter()
-            try:
-                msgs = to_backend_messages(req.messages, MAX_IMAGE_PIXELS)
-            except ValueError as exc:
-                raise ApiError(422, "invalid_request_error", str(exc), param="messages") from None
-            t_decode = (time.perf_counter() - t0) * 1000.0
-            body, headers = complete(vlm, req, msgs, max_new)
-            timings = body["optisight"]["timings_ms"]
-            timings["decode"] = t_decode
-            timings["total"] = (time.perf_counter() - t0) * 1000.0
-            return body, headers
-
-        try:
-            body, headers = await limiter.run(job, delay=limiter.wants_delay(request.headers))
-        except ReasonerError as exc:
-            raise ApiError(500, "server_error", str(exc)) from None
+        body, headers = await limiter.run(
+            lambda cancel: _chat_job(vlm, req, max_new, settings, cancel),
+            delay=limiter.wants_delay(request.headers),
+            is_disconnected=request.is_disconnected,
+        )
         return JSONResponse(body, headers=headers)
 
     @app.post("/v1/ground", response_model=GroundResponse)
@@ -260,98 +245,102 @@ def create_app(settings: ServerSettings, models: LoadedModels | None = None) -> 
                 "grounding is disabled: start the server with --detector or --sam3",
             )
 
-        def job() -> GroundResponse:
-            t0 = time.perf_counter()
-            try:
-                rgb = decode_image(req.image, max_pixels=MAX_IMAGE_PIXELS)
-            except CodecError as exc:
-                raise ApiError(422, "invalid_request_error", f"image: {exc}", "image") from None
-            t_decode = (time.perf_counter() - t0) * 1000.0
-            try:
-                out = backend.ground(
-                    rgb,
-                    req.prompts,
-                    box_threshold=req.box_threshold,
-                    text_threshold=req.text_threshold,
-                    return_masks=req.return_masks,
-                    max_detections=req.max_detections,
-                )
-            except PerceptionError as exc:
-                raise ApiError(422, "invalid_request_error", str(exc), "prompts") from None
-            dets = [
-                WireDetection(
-                    label=d.label,
-                    score=d.score,
-                    box_xyxy=d.box_xyxy,
-                    mask=None if d.mask is None else WireMask.from_array(d.mask),
-                )
-                for d in out.detections
-            ]
-            timings = {"decode": t_decode, **out.timings_ms}
-            timings["total"] = (time.perf_counter() - t0) * 1000.0
-            h, w = rgb.shape[:2]
-            return GroundResponse(
-                detections=dets,
-                image_size=ImageSize(width=w, height=h),
-                timings_ms=timings,
-                model=backend.model_ids,
-            )
+        return await limiter.run(
+            lambda _: _ground_job(backend, req),
+            delay=limiter.wants_delay(request.headers),
+            is_disconnected=request.is_disconnected,
+        )
 
-        return await limiter.run(job, delay=limiter.wants_delay(request.headers))
-
-    return GuardMiddleware(app, token=settings.token, max_body_bytes=settings.max_request_bytes)
+    return GuardMiddleware(
+        app,
+        token=settings.token,
+        max_body_bytes=settings.max_request_bytes,
+        limiter=limiter,
+        body_timeout_s=settings.body_timeout_s,
+    )
 
 
-def _model_ids(models: LoadedModels) -> dict[str, str | None]:
-    ids: dict[str, str | None] = {"vlm": None, "detector": None, "segmenter": None, "sam3": None}
-    if models.vlm is not None:
-        ids["vlm"] = models.vlm.model_id
-    if models.grounding is not None:
-        ids.update(models.grounding.model_ids)
-    return ids
+def _chat_job(
+    vlm: Any, req: ChatRequest, max_new: int, settings: ServerSettings, cancel: CancelToken
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """Decode the images and run validated generation (in a model thread)."""
+    t0 = time.perf_counter()
+    try:
+        msgs = to_backend_messages(req.messages, MAX_IMAGE_PIXELS)
+    except ValueError as exc:
+        raise ApiError(422, "invalid_request_error", str(exc), param="messages") from None
+    t_decode = (time.perf_counter() - t0) * 1000.0
+    body, headers = _complete(vlm, req, msgs, max_new, settings, cancel)
+    timings = body["optisight"]["timings_ms"]
+    timings["decode"] = t_decode
+    timings["total"] = (time.perf_counter() - t0) * 1000.0
+    return body, headers
 
 
-def _info(settings: ServerSettings, models: LoadedModels) -> dict[str, Any]:
-    import torch
-    import transformers
+def _ground_job(backend: Any, req: GroundRequest) -> GroundResponse:
+    """Decode the image (after its header passed the limits) and ground (in a model thread)."""
+    t0 = time.perf_counter()
+    try:
+        rgb = decode_checked(req.image, max_pixels=MAX_IMAGE_PIXELS)
+    except CodecError as exc:
+        raise ApiError(422, "invalid_request_error", f"image: {exc}", "image") from None
+    t_decode = (time.perf_counter() - t0) * 1000.0
+    try:
+        out = backend.ground(
+            rgb,
+            req.prompts,
+            box_threshold=req.box_threshold,
+            text_threshold=req.text_threshold,
+            return_masks=req.return_masks,
+            max_detections=req.max_detections,
+        )
+    except PerceptionError as exc:
+        raise ApiError(422, "invalid_request_error", str(exc), "prompts") from None
+    dets = [
+        WireDetection(
+            label=d.label,
+            score=d.score,
+            box_xyxy=d.box_xyxy,
+            mask=None if d.mask is None else WireMask.from_array(d.mask),
+        )
+        for d in out.detections
+    ]
+    timings = {"decode": t_decode, **out.timings_ms}
+    timings["total"] = (time.perf_counter() - t0) * 1000.0
+    h, w = rgb.shape[:2]
+    return GroundResponse(
+        detections=dets,
+        image_size=ImageSize(width=w, height=h),
+        timings_ms=timings,
+        model=backend.model_ids,
+    )
 
-    memory: list[dict[str, Any]] = []
-    device = dtype = None
-    if models.grounding is not None:
-        memory += models.grounding.memory()
-        device, dtype = models.grounding.device, str(models.grounding.dtype)
-    if models.vlm is not None:
-        memory.append(models.vlm.memory())
-        device, dtype = models.vlm.device, str(models.vlm.dtype)
-    cuda = None
-    if torch.cuda.is_available() and device == "cuda":
-        cuda = {
-            "allocated_bytes": int(torch.cuda.memory_allocated()),
-            "reserved_bytes": int(torch.cuda.memory_reserved()),
-            "device_name": torch.cuda.get_device_name(),
-        }
-    return {
-        "api_version": WIRE_API_VERSION,
-        "models": _model_ids(models),
-        "memory": memory,
-        "device": device,
-        "dtype": dtype,
-        "cuda": cuda,
-        "versions": {
-            "optisight": __version__,
-            "torch": torch.__version__,
-            "transformers": transformers.__version__,
-            "python": platform.python_version(),
-        },
-        "limits": {
-            "max_request_bytes": settings.max_request_bytes,
-            "max_concurrency": settings.max_concurrency,
-            "request_timeout_s": settings.request_timeout_s,
-            "max_image_side": settings.max_image_side,
-            "max_new_tokens": settings.max_new_tokens,
-            "auth": settings.token is not None,
-        },
-    }
+
+def _complete(
+    vlm: Any,
+    req: ChatRequest,
+    msgs: list[dict[str, Any]],
+    max_new: int,
+    settings: ServerSettings,
+    cancel: CancelToken,
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """:func:`complete` with the token budget; an over-budget prompt becomes HTTP 413."""
+    from optisight.server.models.vlm import TokenBudgetError
+
+    if max_new > settings.max_total_tokens:
+        raise ApiError(
+            413,
+            "request_too_large",
+            f"max_tokens={max_new} exceeds the server's limit of {settings.max_total_tokens} "
+            "tokens per request (prompt + generation, --max-total-tokens)",
+            param="max_tokens",
+        )
+    try:
+        return complete(
+            vlm, req, msgs, max_new, token_budget=settings.max_total_tokens, cancel=cancel
+        )
+    except TokenBudgetError as exc:
+        raise ApiError(413, "request_too_large", str(exc), param="messages") from None
 
 
 def serve(settings: ServerSettings) -> None:
@@ -365,6 +354,9 @@ def serve(settings: ServerSettings) -> None:
     from optisight.server.runtime import require_server_deps
 
     require_server_deps("optisight serve")
+    warning = exposure_warning(settings)
+    if warning:
+        logger.warning("%s", warning)
     app = create_app(settings, models=load_models(settings))
     uvicorn.run(
         app,
