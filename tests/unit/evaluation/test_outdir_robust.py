@@ -21,6 +21,7 @@ from optisight.evaluation.executors import EpisodeTask, run_process_pool
 from optisight.evaluation.outdir_lock import OutDirLock
 from optisight.evaluation.suite_runner import RESULTS_FILE, episode_dir, run_suite
 from optisight.evaluation.verify import verify_out_dir
+from optisight.scenarios.suites import get_scenario
 
 SID = "smoke-turn-around-v1"
 CFG = RunConfig(agent="oracle-path")
@@ -28,7 +29,7 @@ HERE = Path(__file__).parent
 
 
 def _run(out: Path, seeds=(0,), **kw):
-    return run_suite([SID], list(seeds), CFG, out, workers=1, progress=False, **kw)
+    return run_suite([get_scenario(SID)], list(seeds), CFG, out, workers=1, progress=False, **kw)
 
 
 def _alive(pid: int) -> bool:
@@ -70,8 +71,8 @@ def test_a_killed_worker_leaves_no_episode_folder_and_resume_sweeps_it(tmp_path,
     monkeypatch.syspath_prepend(str(HERE))
     import worker_hooks
 
-    tasks = [EpisodeTask(SID, s, CFG, tmp_path / "episodes" / SID / f"seed-{s:02d}",
-                         "partial-observability", worker_hooks.die_on_seed_1) for s in (0, 1)]
+    tasks = [EpisodeTask(get_scenario(SID), s, CFG, tmp_path / "episodes" / SID / f"seed-{s:02d}",
+                         worker_hooks.die_on_seed_1) for s in (0, 1)]
     got: list = []
     run_process_pool(tasks, got.append, workers=2)
     assert (tmp_path / "episodes" / SID / "seed-00" / "trace.jsonl").exists()
@@ -88,8 +89,9 @@ def test_workers_die_with_a_kill_9_parent(tmp_path):
         "import sys; sys.path.insert(0, sys.argv[2]); import worker_hooks; "
         "from pathlib import Path; from optisight.evaluation.config import RunConfig; "
         "from optisight.evaluation.executors import EpisodeTask, run_process_pool; "
-        f"t = [EpisodeTask({SID!r}, s, RunConfig(agent='oracle-path'), "
-        "Path(sys.argv[1]) / 'ep' / f'seed-{s}', 'x', worker_hooks.hang_after_writing_pid) "
+        "from optisight.scenarios.suites import get_scenario; "
+        f"t = [EpisodeTask(get_scenario({SID!r}), s, RunConfig(agent='oracle-path'), "
+        "Path(sys.argv[1]) / 'ep' / f'seed-{s}', worker_hooks.hang_after_writing_pid) "
         "for s in (0, 1)]; run_process_pool(t, print, workers=2)"
     )
     parent = subprocess.Popen([sys.executable, "-c", script, str(tmp_path), str(HERE)])
