@@ -11,9 +11,9 @@ both cases poses, camera transforms and images are converted to OptiSight's conv
 :mod:`optisight.sim.habitat.frames`, so an agent cannot tell the backends apart.
 
 Actions: moves are Habitat ``move_forward``/``move_backward`` actions whose ``ActuationSpec``
-amount is re-registered when it changes, so collisions (``sim.previous_step_collided``) and
-sliding (``allow_sliding``) are Habitat's own. Turns set the exact heading through
-``agent.set_state`` (a cylinder turning in place cannot collide). The camera tilt sets the
+amount is re-registered when it changes, so collisions (the ``"collided"`` entry of the
+observations ``sim.step()`` returns) and sliding (``allow_sliding``) are Habitat's own. Turns
+set the exact heading through ``agent.set_state`` (a cylinder turning in place cannot collide). The camera tilt sets the
 sensors' rotation relative to the agent through ``agent.set_state(...,
 infer_sensor_states=False)``. The planar pose is kept in float64 here (Habitat stores float32):
 a free move adopts the exact target, a blocked or sliding one Habitat's result.
@@ -232,7 +232,14 @@ class HabitatSimulator:
             space[name] = hs.agent.ActionSpec(name, hs.agent.ActuationSpec(amount=distance_m))
         self._sync_agent()
         raw = self._sim.step(name)
-        collided = bool(self._sim.previous_step_collided)
+        # habitat-sim reports the collision in the observation dict; ``previous_step_collided``
+        # is habitat-lab's property and exists in no habitat-sim version
+        if "collided" not in raw:
+            raise SimulatorError(
+                f"habitat-sim's step({name!r}) returned no 'collided' entry (keys: {sorted(raw)}); "
+                "this habitat-sim version is not supported, see docs/habitat.md"
+            )
+        collided = bool(raw["collided"])
         sign = 1.0 if name == "move_forward" else -1.0
         yaw = self.pose.yaw_rad
         target = self.pose.xy + sign * distance_m * np.array([math.cos(yaw), math.sin(yaw)])

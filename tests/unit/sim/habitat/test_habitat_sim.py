@@ -61,11 +61,13 @@ def test_check_simulator_passes(make_sim: Any) -> None:
 def test_frames_depth_and_semantics_agree_with_the_scene(
     make_sim: Any, make_spec: Callable[..., SceneSpec], make_scenario: Callable[..., Any]
 ) -> None:
-    # facing +x from (2.8, 2.2): the optical axis hits the wall at x = 4 (face at 3.94 m)
-    sim = make_sim(make_scenario(make_spec(), Pose(2.8, 2.2, 0.0)))
+    # facing +x from (1.5, 2.2): the optical axis hits the wall at x = 4 (face at 3.94 m). The
+    # camera is 1.25 m up and the vertical FOV 63.4 deg, so the lowest image row meets the floor
+    # 1.25 / tan(31.7 deg) = 2.02 m ahead: the wall is 2.44 m away, so the floor shows below it.
+    sim = make_sim(make_scenario(make_spec(), Pose(1.5, 2.2, 0.0)))
     obs, _ = sim.reset(seed=0)
     h, w = obs.depth_m.shape
-    assert obs.depth_m[h // 2, w // 2] == pytest.approx(3.94 - 2.8, abs=0.02)
+    assert obs.depth_m[h // 2, w // 2] == pytest.approx(3.94 - 1.5, abs=0.02)
     gt = obs.ground_truth
     assert gt is not None
     centre = int(gt.instance_ids[h // 2, w // 2])
@@ -119,4 +121,8 @@ def test_navmesh_oracle_on_an_exported_scene_used_as_external(
     assert oracle.is_success((4.7, 1.5)) and oracle.geodesic_distance_m((4.7, 1.5)) == 0.0
     path_xy = oracle.shortest_path((3.0, 2.0))
     assert len(path_xy) >= 2 and oracle.is_success(path_xy[-1])
-    assert 0.18 < oracle.clearance_m((3.0, 2.0)) < 1.5
+    # (2.8, 2.2) is inside the navmesh eroded by the 0.18 m robot radius; its nearest obstacle
+    # is the table's corner (2.6, 1.85). The navmesh is voxelised at 0.05 m.
+    assert oracle.clearance_m((2.8, 2.2)) == pytest.approx(math.hypot(0.2, 0.35), abs=0.06)
+    # the open leaf's tip passes 0.22 m from the start: off the eroded navmesh, no clearance
+    assert oracle.clearance_m((3.0, 2.0)) == 0.0
