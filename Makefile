@@ -12,7 +12,7 @@ OUT ?= outputs/demo
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test lint typecheck sysdeps clean
+.PHONY: demo test test-habitat lint typecheck sysdeps clean
 
 sysdeps:
 	@if ! dpkg -s $(SYS_PKGS) >/dev/null 2>&1; then \
@@ -44,6 +44,16 @@ demo: sysdeps $(VENV)/.core
 
 test: sysdeps $(VENV)/.test
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+# Habitat-Sim tests, in a process of their own (MuJoCo cannot render once a Habitat simulator
+# existed in a process). Not part of `make test`. HABITAT_PYTHON: a Python that imports
+# habitat_sim and has OptiSight installed, e.g. a conda env's (docs/habitat.md).
+HABITAT_PYTHON ?= python
+test-habitat:
+	@$(HABITAT_PYTHON) -c 'import habitat_sim' 2>/dev/null || { \
+	  echo "HABITAT_PYTHON=$(HABITAT_PYTHON) cannot import habitat_sim; install it (docs/habitat.md)"; \
+	  echo "and run: make test-habitat HABITAT_PYTHON=/path/to/env/bin/python"; exit 1; }
+	$(HABITAT_PYTHON) -m pytest -m habitat tests/unit/sim/habitat $(PYTEST_ARGS)
 
 lint: $(VENV)/.test
 	$(BIN)/ruff check src tests benchmarks

@@ -22,7 +22,6 @@ EXTRAS: dict[str, tuple[str, ...]] = {
 }
 """Extra name -> the top-level modules it provides."""
 
-_DISTRIBUTIONS = {"habitat_sim": "habitat-sim"}
 
 
 def register(subparsers: Any) -> None:
@@ -35,8 +34,13 @@ def register(subparsers: Any) -> None:
 
 
 def _version(module: str) -> str | None:
+    if module == "habitat_sim":
+        # whatever the distribution is called (habitat-sim, a community wheel, conda ...)
+        from optisight.sim.habitat import habitat_version
+
+        return habitat_version()
     try:
-        return importlib.metadata.version(_DISTRIBUTIONS.get(module, module))
+        return importlib.metadata.version(module)
     except importlib.metadata.PackageNotFoundError:
         return None
 

@@ -41,6 +41,9 @@ class SimConfig:
         shadows: Render shadows (slower on a CPU renderer).
         max_steps: The simulator truncates after this many actions (0 = never; the agent's
             own budget usually ends an episode first).
+        habitat_gpu_device_id: Habitat-Sim only: the CUDA device its EGL renderer uses; ``-1``
+            (the default) selects no CUDA device and lets EGL pick one, which also works on a
+            headless machine without a GPU (Mesa llvmpipe). Other backends ignore it.
     """
 
     width: int = 640
@@ -61,6 +64,7 @@ class SimConfig:
     render_segmentation: bool = True
     shadows: bool = False
     max_steps: int = 0
+    habitat_gpu_device_id: int = -1
 
     def __post_init__(self) -> None:
         from optisight.errors import ConfigError
@@ -71,6 +75,11 @@ class SimConfig:
             raise ConfigError(f"hfov_deg must be in [10, 170], got {self.hfov_deg}")
         if self.robot_radius_m <= 0 or self.camera_height_m <= 0:
             raise ConfigError("robot_radius_m and camera_height_m must be positive")
+        if self.habitat_gpu_device_id < -1:
+            raise ConfigError(
+                f"habitat_gpu_device_id must be a CUDA device index >= 0, or -1 to let EGL choose; "
+                f"got {self.habitat_gpu_device_id}"
+            )
 
 
 @runtime_checkable

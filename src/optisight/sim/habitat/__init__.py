@@ -21,6 +21,7 @@ __all__ = [
     "HabitatSimulator",
     "NavmeshOracle",
     "export_scene",
+    "habitat_distribution",
     "habitat_version",
     "load_scenario_file",
 ]
@@ -42,20 +43,33 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def habitat_distribution() -> str | None:
+    """The name of the installed distribution that provides ``habitat_sim`` (``habitat-sim``
+    from conda or pip, or a community build such as ``habitat-sim-uv-wheels-experimental``),
+    or ``None`` if no distribution metadata claims it."""
+    names = importlib.metadata.packages_distributions().get("habitat_sim") or []
+    for candidate in (*names, "habitat-sim", "habitat_sim"):
+        try:
+            importlib.metadata.version(candidate)
+        except importlib.metadata.PackageNotFoundError:
+            continue
+        return candidate
+    return None
+
+
 def habitat_version() -> str | None:
     """The installed habitat-sim version, or ``None`` if ``habitat_sim`` is not importable.
 
-    Reads package metadata (pip or conda) and, failing that, the ``__version__`` line of the
-    package's ``__init__.py`` — it never imports ``habitat_sim`` (nor Magnum).
+    Reads package metadata (pip or conda) of whichever distribution provides ``habitat_sim``
+    and, failing that, the ``__version__`` line of the package's ``__init__.py`` — it never
+    imports ``habitat_sim`` (nor Magnum).
     """
     spec = importlib.util.find_spec("habitat_sim")
     if spec is None:
         return None
-    for dist in ("habitat-sim", "habitat_sim"):
-        try:
-            return importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            continue
+    dist = habitat_distribution()
+    if dist is not None:
+        return importlib.metadata.version(dist)
     if spec.origin:
         try:
             text = Path(spec.origin).read_text(errors="replace")

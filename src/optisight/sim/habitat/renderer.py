@@ -50,8 +50,24 @@ sim.close()
 print("optisight-probe-ok")
 """
 
+PROBED_ENV = "OPTISIGHT_HABITAT_PROBED"
+"""Environment variable listing the devices a parent process already probed successfully
+(comma-separated); worker processes inherit it and skip their own probe."""
+
 _probed: dict[int, bool] = {}
 _probe_lock = threading.Lock()
+
+
+def _probed_by_parent(gpu_device_id: int) -> bool:
+    listed = os.environ.get(PROBED_ENV, "")
+    return str(gpu_device_id) in {x.strip() for x in listed.split(",") if x.strip()}
+
+
+def _remember_probe(gpu_device_id: int) -> None:
+    _probed[gpu_device_id] = True
+    listed = {x.strip() for x in os.environ.get(PROBED_ENV, "").split(",") if x.strip()}
+    listed.add(str(gpu_device_id))
+    os.environ[PROBED_ENV] = ",".join(sorted(listed))
 
 
 def renderer_error_message(output: str, gpu_device_id: int) -> str | None:
@@ -66,12 +82,13 @@ def renderer_error_message(output: str, gpu_device_id: int) -> str | None:
     if not any(m in low for m in EGL_FAILURE_MARKERS):
         return None
     tail = "\n".join(line for line in output.strip().splitlines()[-6:])
-    other = 0 if gpu_device_id != 0 else 1
+    others = [d for d in (-1, 0, 1) if d != gpu_device_id][:2]
     return (
         "Habitat-Sim could not create an OpenGL context (headless EGL) on "
         f"gpu_device_id={gpu_device_id}. Try, in this order:\n"
-        f"  * another device: HabitatConfig(gpu_device_id={other}) or -1 for the CPU renderer "
-        "(needs a habitat-sim build with software rendering);\n"
+        f"  * another device: --habitat-gpu-device {others[0]} (or {others[1]}); from Python "
+        f"SimConfig(habitat_gpu_device_id={others[0]}). -1 selects no CUDA device and lets EGL "
+        "pick one (Mesa's llvmpipe on a machine without a GPU);\n"
         "  * point the GL vendor library at your driver, e.g. export "
         "__EGL_VENDOR_LIBRARY_FILENAMES=/usr/share/glvnd/egl_vendor.d/10_nvidia.json "
         "(or 50_mesa.json for Mesa), and check that CUDA_VISIBLE_DEVICES exposes the GPU;\n"
@@ -83,12 +100,16 @@ def renderer_error_message(output: str, gpu_device_id: int) -> str | None:
 def probe_renderer(gpu_device_id: int, timeout_s: float = 120.0) -> None:
     """Check once per process and device that Habitat-Sim can render headless.
 
+    The result is cached: later calls in the process (and in child processes, through
+    :data:`PROBED_ENV`) return at once. Only a success is cached.
+
     Raises:
         RendererError: The GL context could not be created (with set-up advice).
         SimulatorError: The probe failed for another reason (its output is included).
     """
     with _probe_lock:
-        if _probed.get(gpu_device_id):
+        if _probed.get(gpu_device_id) or _probed_by_parent(gpu_device_id):
+            _probed[gpu_device_id] = True
             return
         try:
             proc = subprocess.run(
@@ -106,7 +127,7 @@ def probe_renderer(gpu_device_id: int, timeout_s: float = 120.0) -> None:
             ) from None
         output = (proc.stdout or "") + "\n" + (proc.stderr or "")
         if proc.returncode == 0 and "optisight-probe-ok" in output:
-            _probed[gpu_device_id] = True
+            _remember_probe(gpu_device_id)
             log.debug("habitat renderer probe ok on gpu %d", gpu_device_id)
             return
         advice = renderer_error_message(output, gpu_device_id)

@@ -35,8 +35,10 @@ class HabitatConfig:
     """Habitat-specific settings (robot and camera settings come from :class:`SimConfig`).
 
     Attributes:
-        gpu_device_id: CUDA device for the EGL renderer (``-1``: CPU rendering, if the build
-            supports it).
+        gpu_device_id: CUDA device for the EGL renderer; ``-1`` selects none and lets EGL pick a
+            device (works headless without a GPU); ``None`` (the default) takes
+            :attr:`SimConfig.habitat_gpu_device_id <optisight.sim.base.SimConfig>` (``-1``
+            unless ``--habitat-gpu-device`` says otherwise).
         enable_physics: Load Bullet physics (not needed for the kinematic robot).
         cache_dir: Folder for exported scenes and navmeshes; ``None`` uses
             ``$OPTISIGHT_CACHE_DIR/habitat`` or ``~/.cache/optisight/habitat``.
@@ -49,7 +51,7 @@ class HabitatConfig:
         random_seed: Habitat's own random seed.
     """
 
-    gpu_device_id: int = 0
+    gpu_device_id: int | None = None
     enable_physics: bool = False
     cache_dir: str | None = None
     probe_renderer: bool = True
@@ -58,6 +60,19 @@ class HabitatConfig:
     navmesh_cell_size_m: float = 0.05
     navmesh_max_climb_m: float = 0.1
     random_seed: int = 0
+
+
+def resolved_gpu_device(habitat: HabitatConfig, config: SimConfig) -> int:
+    """The CUDA device index Habitat gets: :class:`HabitatConfig`'s, else :class:`SimConfig`'s.
+
+    >>> resolved_gpu_device(HabitatConfig(), SimConfig())
+    -1
+    >>> resolved_gpu_device(HabitatConfig(gpu_device_id=1), SimConfig(habitat_gpu_device_id=0))
+    1
+    """
+    if habitat.gpu_device_id is not None:
+        return int(habitat.gpu_device_id)
+    return int(config.habitat_gpu_device_id)
 
 
 def default_cache_dir() -> Path:
@@ -175,7 +190,7 @@ def make_configuration(hs: Any, src: SceneSource, config: SimConfig, habitat: Ha
     backend.scene_id = src.scene_id
     if src.dataset_config:
         backend.scene_dataset_config_file = src.dataset_config
-    backend.gpu_device_id = habitat.gpu_device_id
+    backend.gpu_device_id = resolved_gpu_device(habitat, config)
     backend.enable_physics = habitat.enable_physics
     backend.allow_sliding = config.allow_sliding
     backend.random_seed = habitat.random_seed

@@ -13,10 +13,11 @@ both cases poses, camera transforms and images are converted to OptiSight's conv
 Actions: moves are Habitat ``move_forward``/``move_backward`` actions whose ``ActuationSpec``
 amount is re-registered when it changes, so collisions (the ``"collided"`` entry of the
 observations ``sim.step()`` returns) and sliding (``allow_sliding``) are Habitat's own. Turns
-set the exact heading through ``agent.set_state`` (a cylinder turning in place cannot collide). The camera tilt sets the
-sensors' rotation relative to the agent through ``agent.set_state(...,
-infer_sensor_states=False)``. The planar pose is kept in float64 here (Habitat stores float32):
-a free move adopts the exact target, a blocked or sliding one Habitat's result.
+set the exact heading through ``agent.set_state`` (a cylinder turning in place cannot collide).
+The camera tilt sets the sensors' rotation relative to the agent through
+``agent.set_state(..., infer_sensor_states=False)``. The planar pose is kept in float64 here
+(Habitat stores float32): a free move adopts the exact target, a blocked or sliding one
+Habitat's result.
 
 For external scenes our world frame is Habitat's rotated by :mod:`~.frames` and shifted so that
 the episode's floor (``floor_height_m``, or the navmesh under the start) is ``z = 0``.
@@ -34,6 +35,7 @@ from optisight.errors import ConfigError, RendererError, SimulatorError
 from optisight.geometry.camera import wrap_angle
 from optisight.sim.base import SimConfig
 from optisight.sim.habitat import frames
+from optisight.sim.habitat.gl_guard import note_habitat_simulator
 from optisight.sim.habitat.renderer import probe_renderer, renderer_error_message
 from optisight.sim.habitat.scene_setup import (
     SENSOR_DEPTH,
@@ -45,6 +47,7 @@ from optisight.sim.habitat.scene_setup import (
     external_instances,
     import_habitat,
     make_configuration,
+    resolved_gpu_device,
     scene_source,
 )
 from optisight.types import (
@@ -94,6 +97,7 @@ class HabitatSimulator:
         self.scenario = scenario
         self.config = config or SimConfig()
         self.habitat = habitat or HabitatConfig()
+        self._gpu_device_id = resolved_gpu_device(self.habitat, self.config)
         self.intrinsics = CameraIntrinsics.from_hfov(
             self.config.hfov_deg, self.config.width, self.config.height
         )
@@ -114,14 +118,15 @@ class HabitatSimulator:
         try:
             if self._sim is None:
                 if self.habitat.probe_renderer:
-                    probe_renderer(self.habitat.gpu_device_id, self.habitat.probe_timeout_s)
+                    probe_renderer(self._gpu_device_id, self.habitat.probe_timeout_s)
+                note_habitat_simulator(src.scene_id)
                 self._sim = self._hs.Simulator(cfg)
             else:
                 self._sim.reconfigure(cfg)
         except Exception as exc:
             if isinstance(exc, SimulatorError):
                 raise
-            advice = renderer_error_message(str(exc), self.habitat.gpu_device_id)
+            advice = renderer_error_message(str(exc), self._gpu_device_id)
             if advice is not None:
                 raise RendererError(advice) from exc
             raise SimulatorError(f"Habitat-Sim could not load scene {src.scene_id}: {exc}") from exc

@@ -293,6 +293,7 @@ class MujocoSimulator:
         c = self.compiled
         d, r = self._data, self._renderer
         assert d is not None and r is not None
+        _check_egl()
         self._set_state(self._pose.x_m, self._pose.y_m, self._pose.yaw_rad, self._tilt_rad)
         mujoco.mj_kinematics(c.model, d)
         mujoco.mj_camlight(c.model, d)
@@ -356,7 +357,17 @@ def _clamp_tilt(tilt_deg: float) -> float:
     return min(max(float(tilt_deg), lo), hi)
 
 
+def _check_egl() -> None:
+    """Refuse to render after a Habitat-Sim simulator killed this process's EGL display."""
+    from optisight.sim.habitat.gl_guard import mujoco_render_error
+
+    message = mujoco_render_error()
+    if message is not None:
+        raise RendererError(message)
+
+
 def _make_renderer(model: mujoco.MjModel, config: SimConfig) -> mujoco.Renderer:
+    _check_egl()
     try:
         return mujoco.Renderer(model, height=config.height, width=config.width)
     except Exception as exc:  # GL failures surface as many error types

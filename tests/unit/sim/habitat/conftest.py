@@ -1,7 +1,15 @@
-"""Tiny scene factories for the Habitat backend tests (no habitat_sim needed for most)."""
+"""Tiny scene factories for the Habitat backend tests (no habitat_sim needed for most), and the
+hook that keeps habitat-marked tests out of a process that runs other tests.
+
+Once a Habitat-Sim simulator has existed in a process, MuJoCo cannot render in it any more (see
+:mod:`optisight.sim.habitat.gl_guard`). Where ``habitat_sim`` is installed, a session that
+selects habitat-marked tests *and* others therefore runs only the others and says so; run the
+habitat ones in their own process: ``make test-habitat`` (or ``pytest -m habitat``).
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import zlib
 from collections.abc import Callable
@@ -12,6 +20,35 @@ import pytest
 from optisight.scenarios.scenario import Category, Scenario
 from optisight.scenarios.spec import SceneSpec, scene_from_dict
 from optisight.types import Pose
+
+HABITAT_ONLY_HINT = (
+    "habitat-marked tests run only in a pytest process of their own (MuJoCo cannot render "
+    "after a Habitat-Sim simulator existed in the process): `make test-habitat` or "
+    "`pytest -m habitat tests/unit/sim/habitat`"
+)
+
+
+def split_habitat_items(items: list[pytest.Item]) -> tuple[list[pytest.Item], list[pytest.Item]]:
+    """``(habitat-marked, others)`` of a collected session."""
+    habitat = [i for i in items if i.get_closest_marker("habitat") is not None]
+    others = [i for i in items if i.get_closest_marker("habitat") is None]
+    return habitat, others
+
+
+@pytest.hookimpl(trylast=True)  # after -m / -k have deselected what they do
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Deselect habitat-marked tests from a mixed session where habitat_sim is installed."""
+    if importlib.util.find_spec("habitat_sim") is None:
+        return  # the habitat tests skip (with their reason) and create no GL context
+    habitat, others = split_habitat_items(items)
+    if not habitat or not others:
+        return
+    config.hook.pytest_deselected(items=habitat)
+    items[:] = others
+    reporter = config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:
+        reporter.write_line(f"deselected {len(habitat)} tests: {HABITAT_ONLY_HINT}", yellow=True)
+
 
 WALL_T_M = 0.12
 """Wall thickness of the test rooms (the spec default)."""

@@ -62,10 +62,47 @@ def test_renderer_probe_reports_a_failed_start() -> None:
     assert "gpu_device_id=3" in str(err.value)
 
 
+@needs_no_habitat
+def test_a_probe_done_by_the_parent_process_is_not_repeated(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from optisight.sim.habitat.renderer import PROBED_ENV
+
+    # without habitat_sim a real probe of device 5 fails (previous test); a parent that probed
+    # device 5 already is trusted, and the result is then cached in this process too
+    monkeypatch.setenv(PROBED_ENV, "0,5")
+    probe_renderer(gpu_device_id=5, timeout_s=60)
+    monkeypatch.setenv(PROBED_ENV, "")
+    probe_renderer(gpu_device_id=5, timeout_s=60)
+    with pytest.raises(SimulatorError, match="gpu_device_id=6"):
+        probe_renderer(gpu_device_id=6, timeout_s=60)
+
+
+def test_the_gpu_device_defaults_to_headless_and_comes_from_the_cli() -> None:
+    import argparse
+
+    from optisight.cli.options import add_agent_options, run_config_from_args
+    from optisight.errors import ConfigError
+    from optisight.sim.base import SimConfig
+    from optisight.sim.habitat.scene_setup import resolved_gpu_device
+
+    parser = argparse.ArgumentParser()
+    add_agent_options(parser)
+    default = run_config_from_args(parser.parse_args([])).sim_config
+    assert default.habitat_gpu_device_id == -1
+    assert resolved_gpu_device(HabitatConfig(), default) == -1
+    chosen = run_config_from_args(parser.parse_args(["--habitat-gpu-device", "1"])).sim_config
+    assert chosen.habitat_gpu_device_id == 1 and resolved_gpu_device(HabitatConfig(), chosen) == 1
+    assert resolved_gpu_device(HabitatConfig(gpu_device_id=0), chosen) == 0
+    with pytest.raises(ConfigError, match="habitat_gpu_device_id must be"):
+        run_config_from_args(parser.parse_args(["--habitat-gpu-device", "-2"]))
+    assert SimConfig().habitat_gpu_device_id == -1
+
+
 def test_egl_failures_get_headless_advice() -> None:
     msg = renderer_error_message(EGL_FAILURE, gpu_device_id=0)
     assert msg is not None
-    assert "HabitatConfig(gpu_device_id=1)" in msg
+    assert "--habitat-gpu-device -1" in msg and "SimConfig(habitat_gpu_device_id=-1)" in msg
     assert "__EGL_VENDOR_LIBRARY_FILENAMES" in msg and "--sim mujoco" in msg
     assert "unable to find CUDA device 0" in msg  # Habitat's own words are kept
     assert renderer_error_message("unable to find EGL device", 2) is not None
@@ -78,7 +115,7 @@ def test_cache_dir_follows_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_
     monkeypatch.delenv("OPTISIGHT_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert default_cache_dir() == tmp_path / "xdg" / "optisight" / "habitat"
-    assert HabitatConfig().gpu_device_id == 0 and HabitatConfig().probe_renderer
+    assert HabitatConfig().gpu_device_id is None and HabitatConfig().probe_renderer
 
 
 def test_goal_samples_lie_inside_the_region() -> None:
