@@ -3,13 +3,17 @@
 :func:`export_scene` writes, for a scene stem ``S``:
 
 * ``S.glb`` — the render and collision asset, **in Habitat's Y-up frame** (see
-  :mod:`optisight.sim.habitat.frames`): one mesh node per logical object, named after it, with
-  per-face vertex colours and glTF ``extras`` ``{"semantic_id", "name", "label", "class",
-  "is_exit"}``.
+  :mod:`optisight.sim.habitat.frames`): one mesh node per logical object and material (the
+  first named after the object, further ones ``name#2`` ...), each with glTF ``extras``
+  ``{"semantic_id", "name", "label", "class", "is_exit"}``. Every primitive has a material: the
+  scene material's procedural texture (the MuJoCo backend's images) as ``baseColorTexture``
+  with UVs, or a white one for flat colours, which live in the vertex colours together with
+  the baked shading. Unlit stages (the default) mark every material ``KHR_materials_unlit``.
 * ``S.stage_config.json`` — Habitat stage attributes: ``render_asset``, ``collision_asset``,
   ``semantic_asset``, ``semantic_descriptor_filename``, ``"up": [0, 1, 0]``,
   ``"front": [0, 0, -1]`` (without it Habitat treats a bare GLB as Z-up and the scene comes out
-  tipped over) and ``"shader_type": "flat"`` (the colours carry baked shading). Habitat finds it
+  tipped over) and the lighting: ``"shader_type": "flat"`` + ``"force_flat_shading": true``
+  (unlit) or ``"phong"`` + ``false`` (lit, with Habitat's default lights). Habitat finds it
   next to ``S.glb`` when ``scene_id`` names the GLB.
 * ``S.semantic.ply`` — the instance mesh Habitat's semantic sensor renders: binary PLY with
   per-vertex colours and a per-vertex ``object_id`` (ushort) equal to the instance id. Habitat
@@ -27,6 +31,7 @@ import json
 import os
 import re
 import shutil
+import struct
 import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -41,10 +46,12 @@ from optisight.sim.habitat.frames import R_HAB_OURS
 from optisight.sim.habitat.scene_mesh import SceneInstance, SceneMeshConfig, build_scene_instances
 from optisight.types import InstanceInfo, OpeningTruth, SemanticClass
 
-EXPORT_FORMAT_VERSION = 1
+EXPORT_FORMAT_VERSION = 2
 """Bumped whenever the exported geometry or files change (invalidates caches)."""
 
 SIDECAR_SCHEMA = "optisight-habitat-semantic-v1"
+
+UNLIT_EXTENSION = "KHR_materials_unlit"
 
 STAGE_UP = (0.0, 1.0, 0.0)
 STAGE_FRONT = (0.0, 0.0, -1.0)
@@ -64,6 +71,7 @@ class ExportedScene:
         openings: Door-like regions in OUR world frame.
         triangle_count: Triangles in the GLB.
         key: Hash of the spec, the mesh config and the export format version.
+        lighting: ``"unlit"`` or ``"lit"`` (see :class:`SceneMeshConfig`).
     """
 
     glb: Path
@@ -75,6 +83,7 @@ class ExportedScene:
     openings: tuple[OpeningTruth, ...]
     triangle_count: int
     key: str
+    lighting: str = "unlit"
 
     @property
     def scene_id(self) -> str:
@@ -114,23 +123,48 @@ def _to_habitat(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return out
 
 
-def _write_glb(path: Path, instances: list[SceneInstance], spec: SceneSpec) -> int:
+def _write_glb(path: Path, instances: list[SceneInstance], spec: SceneSpec, unlit: bool) -> int:
     scene = trimesh.Scene()
     triangles = 0
     for inst in instances:
-        mesh = _to_habitat(inst.mesh)
-        mesh.metadata = {
-            "semantic_id": inst.instance_id,
-            "name": inst.name,
-            "label": inst.label,
-            "class": inst.semantic_class.value,
-            "is_exit": inst.is_exit,
-        }
-        scene.add_geometry(mesh, geom_name=inst.name, node_name=inst.name)
-        triangles += len(mesh.faces)
+        for k, surface in enumerate(inst.surfaces):
+            mesh = _to_habitat(surface)
+            mesh.metadata = {
+                "semantic_id": inst.instance_id,
+                "name": inst.name,
+                "label": inst.label,
+                "class": inst.semantic_class.value,
+                "is_exit": inst.is_exit,
+            }
+            node = inst.name if k == 0 else f"{inst.name}#{k + 1}"
+            scene.add_geometry(mesh, geom_name=node, node_name=node)
+            triangles += len(mesh.faces)
     scene.metadata = {"optisight": {"scene": spec.name, "up": list(STAGE_UP)}}
-    path.write_bytes(scene.export(file_type="glb"))
+    glb = scene.export(file_type="glb")
+    path.write_bytes(mark_unlit(glb) if unlit else glb)
     return triangles
+
+
+def mark_unlit(glb: bytes) -> bytes:
+    """``glb`` with ``KHR_materials_unlit`` on every material (listed in ``extensionsUsed``).
+
+    Only the JSON chunk changes; the binary chunk is copied as is.
+    """
+    magic, version, _ = struct.unpack_from("<4sII", glb, 0)
+    json_len, json_type = struct.unpack_from("<I4s", glb, 12)
+    if magic != b"glTF" or version != 2 or json_type != b"JSON":
+        raise ConfigError("not a binary glTF 2.0 file (expected a JSON chunk first)")
+    tree = json.loads(glb[20 : 20 + json_len])
+    for material in tree.get("materials", []):
+        material.setdefault("extensions", {})[UNLIT_EXTENSION] = {}
+    used = tree.setdefault("extensionsUsed", [])
+    if UNLIT_EXTENSION not in used:
+        used.append(UNLIT_EXTENSION)
+    chunk = json.dumps(tree, separators=(",", ":")).encode()
+    chunk += b" " * (-len(chunk) % 4)
+    rest = glb[20 + json_len :]
+    header = struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(chunk) + len(rest))
+    return header + struct.pack("<I4s", len(chunk), b"JSON") + chunk + rest
 
 
 def _write_semantic_ply(path: Path, instances: list[SceneInstance]) -> None:
@@ -185,8 +219,13 @@ def _write_descriptor(path: Path, instances: list[SceneInstance]) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-def stage_config_dict(stem: str) -> dict[str, Any]:
-    """The stage attributes for the files of stem ``stem`` (paths relative to the config)."""
+def stage_config_dict(stem: str, lighting: str = "unlit") -> dict[str, Any]:
+    """The stage attributes for the files of stem ``stem`` (paths relative to the config).
+
+    ``lighting`` (``"unlit"`` or ``"lit"``) picks the shading: flat, or Phong under Habitat's
+    default lights.
+    """
+    unlit = lighting == "unlit"
     return {
         "render_asset": f"{stem}.glb",
         "collision_asset": f"{stem}.glb",
@@ -199,7 +238,8 @@ def stage_config_dict(stem: str) -> dict[str, Any]:
         "semantic_front": list(STAGE_FRONT),
         "origin": [0.0, 0.0, 0.0],
         "units_to_meters": 1.0,
-        "shader_type": "flat",
+        "shader_type": "flat" if unlit else "phong",
+        "force_flat_shading": unlit,
     }
 
 
@@ -232,15 +272,17 @@ def export_scene(
         )
     key = export_key(spec, cfg)
     paths = _paths(out, stem)
-    triangles = _write_glb(paths["glb"], instances, spec)
+    triangles = _write_glb(paths["glb"], instances, spec, cfg.unlit)
     _write_semantic_ply(paths["semantic_mesh"], instances)
     _write_descriptor(paths["semantic_descriptor"], instances)
-    paths["stage_config"].write_text(json.dumps(stage_config_dict(stem), indent=2) + "\n")
+    stage = stage_config_dict(stem, cfg.lighting)
+    paths["stage_config"].write_text(json.dumps(stage, indent=2) + "\n")
     sidecar = {
         "schema": SIDECAR_SCHEMA,
         "scene": spec.name,
         "key": key,
         "triangle_count": triangles,
+        "lighting": cfg.lighting,
         "frame": {"glb": "habitat Y-up: (X, Y, Z) = (x, z, -y)", "openings": "optisight Z-up"},
         "instances": [
             {
@@ -270,6 +312,7 @@ def export_scene(
         openings=openings,
         triangle_count=triangles,
         key=key,
+        lighting=cfg.lighting,
     )
 
 
@@ -321,6 +364,7 @@ def load_exported(semantic_json: str | Path) -> ExportedScene:
         openings=openings,
         triangle_count=int(data["triangle_count"]),
         key=str(data["key"]),
+        lighting=str(data.get("lighting", "unlit")),
     )
 
 

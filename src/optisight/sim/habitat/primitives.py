@@ -1,9 +1,14 @@
 """Triangle-mesh primitives for the GLB export, built in OUR world frame (Z up, metres).
 
 Boxes, cylinders, flat floor polygons and the furniture shapes of
-:class:`~optisight.scenarios.spec.ObjectSpec` (``table``, ``chair`` ...), plus the flat colour
-palette and the per-face shading baked into vertex colours (Habitat renders stages without
-lights by default, so a little baked shading keeps walls and floor apart). Uses trimesh only.
+:class:`~optisight.scenarios.spec.ObjectSpec` (``table``, ``chair`` ...), and their surfaces
+(:func:`surface_mesh`): the procedural texture of a scene material
+(:func:`optisight.scenarios.materials.texture`, the images the MuJoCo backend uses) mapped with
+UVs as MuJoCo maps it — *tiling* materials repeat every ``tile_m`` metres on every face,
+*picture* materials (door panels, paintings) are stretched once over each face, upright — or a
+flat colour, plus per-face shading baked into vertex colours for unlit stages (Habitat renders
+stages without lights by default, so a little baked shading keeps walls and floor apart).
+Uses trimesh only.
 """
 
 from __future__ import annotations
@@ -11,11 +16,15 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
 import trimesh
+from PIL import Image
 
+from optisight.scenarios.materials import MATERIALS, texture
 from optisight.scenarios.spec import ObjectSpec, polygon_area
 
 RGBA = tuple[int, int, int, int]
@@ -240,6 +249,109 @@ def shade_factor(normals: np.ndarray) -> np.ndarray:
     n = np.asarray(normals, dtype=float)
     f = 0.8 + 0.2 * n[:, 2] + 0.07 * n[:, 0] + 0.035 * n[:, 1]
     return np.clip(f, 0.5, 1.0)
+
+
+@dataclass(frozen=True)
+class Surface:
+    """What a group of primitives looks like.
+
+    Attributes:
+        rgba: Flat 8-bit colour (multiplies the texture, if any).
+        material: A scene material name of :data:`~optisight.scenarios.materials.MATERIALS`
+            whose procedural texture is mapped onto the faces, or ``None`` for a flat colour.
+    """
+
+    rgba: RGBA
+    material: str | None = None
+
+    @classmethod
+    def of(cls, material: str, alpha: float = 1.0) -> Surface:
+        """The textured surface of a scene material, or its flat palette colour when the name
+        has no texture (``glass``, ``mirror``, ``window`` ...)."""
+        if material in MATERIALS:
+            return cls((255, 255, 255, round(255 * alpha)), material)
+        return cls(to_rgba(material_rgb(material), alpha))
+
+
+@cache
+def texture_image(material: str) -> Image.Image:
+    """The (cached) PIL image of a material's default procedural texture."""
+    return Image.fromarray(np.ascontiguousarray(texture(material)))
+
+
+@cache
+def pbr_material(surface: Surface, unlit: bool) -> trimesh.visual.material.PBRMaterial:
+    """The glTF material of a surface: white (or the flat colour's alpha) base colour with the
+    texture as ``baseColorTexture``; non-metallic, fully rough; blended when translucent."""
+    alpha = surface.rgba[3]
+    return trimesh.visual.material.PBRMaterial(
+        name=f"{surface.material or 'flat'}{'-unlit' if unlit else ''}-a{alpha}",
+        baseColorFactor=[255, 255, 255, alpha],
+        baseColorTexture=texture_image(surface.material) if surface.material else None,
+        metallicFactor=0.0,
+        roughnessFactor=1.0,
+        alphaMode="BLEND" if alpha < 255 else "OPAQUE",
+        doubleSided=False,
+    )
+
+
+def face_uv(part: trimesh.Trimesh, tile_m: float | None) -> np.ndarray:
+    """UVs (``(3 F, 2)``, v up) of an unmerged primitive: one vertex triple per face.
+
+    Horizontal faces use world (x, y); vertical faces (distance along the face to the right of
+    a viewer looking at it, z). Tiling materials repeat every ``tile_m`` metres; picture
+    materials (``tile_m=None``) span each planar face of the primitive exactly once.
+    """
+    n = np.asarray(part.face_normals, dtype=float)
+    tri = np.asarray(part.vertices, dtype=float)[np.asarray(part.faces)]  # (F, 3, 3)
+    flat = np.abs(n[:, 2]) > 0.5
+    t = np.column_stack([-n[:, 1], n[:, 0]])
+    norm = np.linalg.norm(t, axis=1, keepdims=True)
+    t = np.where(norm > 1e-9, t / np.maximum(norm, 1e-9), [[1.0, 0.0]])
+    along = np.einsum("fvk,fk->fv", tri[..., :2], t)
+    u = np.where(flat[:, None], tri[..., 0], along)
+    w = np.where(flat[:, None], tri[..., 1], tri[..., 2])
+    if tile_m is not None:
+        return np.stack([u, w], axis=-1).reshape(-1, 2) / tile_m
+    offset = np.einsum("fk,fk->f", n, tri[:, 0, :])
+    keys = np.column_stack([np.round(n, 3), np.round(offset, 4)])
+    _, group = np.unique(keys, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    uv = np.empty((len(n), 3, 2))
+    for g in np.unique(group):
+        sel = group == g
+        for k, coord in enumerate((u, w)):
+            lo, hi = coord[sel].min(), coord[sel].max()
+            uv[sel, :, k] = (coord[sel] - lo) / max(hi - lo, 1e-9)
+    return uv.reshape(-1, 2)
+
+
+def surface_mesh(
+    parts: Sequence[trimesh.Trimesh], surface: Surface, shade: bool = True, unlit: bool = True
+) -> trimesh.Trimesh:
+    """Concatenate ``parts`` into one mesh with unshared vertices, the surface's glTF material,
+    UVs for its texture, and the flat colour times the baked shading as vertex colours."""
+    tile = MATERIALS[surface.material].tile_m if surface.material else None
+    verts, uvs, normals = [], [], []
+    for part in parts:
+        p = part.copy()
+        p.unmerge_vertices()
+        verts.append(np.asarray(p.vertices, dtype=float)[np.asarray(p.faces)].reshape(-1, 3))
+        uvs.append(face_uv(p, tile))
+        normals.append(np.asarray(p.face_normals, dtype=float))
+    v = np.concatenate(verts)
+    faces = np.arange(len(v)).reshape(-1, 3)
+    mesh = trimesh.Trimesh(vertices=v, faces=faces, process=False)
+    n = np.concatenate(normals)
+    factor = shade_factor(n) if shade else np.ones(len(n))
+    rgb = np.clip(np.outer(factor, surface.rgba[:3]), 0, 255).round().astype(np.uint8)
+    face_rgba = np.column_stack([rgb, np.full(len(rgb), surface.rgba[3], dtype=np.uint8)])
+    mesh.visual = trimesh.visual.TextureVisuals(
+        uv=np.concatenate(uvs) if surface.material else None,
+        material=pbr_material(surface, unlit),
+    )
+    mesh.visual.vertex_attributes["color"] = np.repeat(face_rgba, 3, axis=0)
+    return mesh
 
 
 def colored(parts: Sequence[trimesh.Trimesh], rgba: RGBA, shade: bool = True) -> trimesh.Trimesh:

@@ -1,9 +1,12 @@
 """A :class:`~optisight.scenarios.spec.SceneSpec` as labelled triangle meshes, in OUR frame.
 
 One :class:`SceneInstance` per logical object (a wall with its lintels and sills, a doorway's
-frame, an open leaf, a closet door, a piece of furniture, a painting ...), each with a stable
-instance id (1, 2, ... in spec order; 0 is Habitat's "unknown"), plus the door-like regions
-(:class:`~optisight.types.OpeningTruth`) the oracle grounder projects into images.
+frame, an open leaf, a closet door with its casing, a piece of furniture, a painting ...), plus
+the door-like regions (:class:`~optisight.types.OpeningTruth`) the oracle grounder projects into
+images. Instance ids, names, labels and classes are the MuJoCo backend's for the same scene
+(:func:`optisight.sim.mujoco.compile.compile_scene` numbers them in the same order: per room its
+floor then its ceiling, per wall the wall, its doorways (each followed by its leaf) and windows
+along the wall, then its closet doors; decor, glass, objects); 0 is Habitat's "unknown".
 
 Conventions for the parts the spec leaves open (kept here, in one place):
 
@@ -29,10 +32,18 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
+from optisight.errors import ConfigError
 from optisight.scenarios.footprint import DOOR_LEAF_THICKNESS_M, door_leaf_segment
 from optisight.scenarios.spec import DecorSpec, OpeningSpec, SceneSpec, WallSpec
 from optisight.sim.habitat import primitives as prim
 from optisight.types import InstanceInfo, OpeningTruth, SemanticClass
+
+
+LIGHTING = ("unlit", "lit")
+"""How an exported stage is shaded (:attr:`SceneMeshConfig.lighting`)."""
+
+CEILING_MATERIAL = "paint_white"
+"""The ceilings' material (the MuJoCo backend's)."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +52,10 @@ class SceneMeshConfig:
 
     Attributes:
         ceiling: Close the scene with a ceiling per room; ``None`` follows ``spec.ceiling``.
-        shade: Bake per-face shading into the vertex colours.
+        lighting: ``"unlit"``: every material carries ``KHR_materials_unlit`` and the stage
+            config asks for flat shading (colours as the textures, plus the baked shading);
+            ``"lit"``: plain PBR materials, Phong shading and Habitat's default lights.
+        shade: Bake per-face shading into the vertex colours (unlit stages only).
         frame_width_m: Width of door jambs and headers (metres).
         frame_protrusion_m: How far door frames stand proud of each wall face (metres).
         decor_thickness_m: Thickness of paintings and mirrors (metres).
@@ -49,11 +63,25 @@ class SceneMeshConfig:
     """
 
     ceiling: bool | None = None
+    lighting: str = "unlit"
     shade: bool = True
     frame_width_m: float = 0.05
     frame_protrusion_m: float = 0.01
     decor_thickness_m: float = 0.02
     window_alpha: float = 0.35
+    casing_width_m: float = 0.07
+    casing_proud_m: float = 0.015
+
+    def __post_init__(self) -> None:
+        if self.lighting not in LIGHTING:
+            raise ConfigError(
+                f"lighting must be one of {', '.join(LIGHTING)}, got {self.lighting!r}"
+            )
+
+    @property
+    def unlit(self) -> bool:
+        """Whether the stage is drawn without lights."""
+        return self.lighting == "unlit"
 
 
 @dataclass(frozen=True)
@@ -66,7 +94,8 @@ class SceneInstance:
         label: Open-vocabulary label.
         semantic_class: Coarse class.
         is_exit: True for the exit doorway's frame.
-        mesh: Coloured triangles in OUR world frame (Z up, metres).
+        surfaces: One textured (or flat-coloured) mesh per material, in OUR world frame
+            (Z up, metres), each with its glTF material, UVs and vertex colours.
     """
 
     instance_id: int
@@ -74,7 +103,14 @@ class SceneInstance:
     label: str
     semantic_class: SemanticClass
     is_exit: bool
-    mesh: trimesh.Trimesh = field(repr=False, compare=False)
+    surfaces: tuple[trimesh.Trimesh, ...] = field(repr=False, compare=False)
+
+    @property
+    def mesh(self) -> trimesh.Trimesh:
+        """All triangles of the object as one mesh (geometry only)."""
+        if len(self.surfaces) == 1:
+            return self.surfaces[0]
+        return trimesh.util.concatenate(list(self.surfaces))  # type: ignore[no-any-return]
 
     def info(self) -> InstanceInfo:
         """The simulator label-table entry."""
@@ -88,24 +124,23 @@ class _Builder:
         self.spec, self.cfg = spec, config
         self.instances: list[SceneInstance] = []
         self.openings: list[OpeningTruth] = []
-        self._names: set[str] = set()
 
     def add(
         self,
         name: str,
         label: str,
         cls: SemanticClass,
-        parts: list[trimesh.Trimesh],
-        rgba: prim.RGBA,
+        groups: list[tuple[list[trimesh.Trimesh], prim.Surface]],
         is_exit: bool = False,
     ) -> int:
-        unique, k = name, 2
-        while unique in self._names:
-            unique, k = f"{name}_{k}", k + 1
-        self._names.add(unique)
         iid = len(self.instances) + 1
-        mesh = prim.colored(parts, rgba, shade=self.cfg.shade)
-        self.instances.append(SceneInstance(iid, unique, label, cls, is_exit, mesh))
+        shade = self.cfg.shade and self.cfg.unlit
+        surfaces = tuple(
+            prim.surface_mesh(parts, surface, shade=shade, unlit=self.cfg.unlit)
+            for parts, surface in groups
+            if parts
+        )
+        self.instances.append(SceneInstance(iid, name, label, cls, is_exit, surfaces))
         return iid
 
     # -- sides -----------------------------------------------------------------------------
@@ -124,11 +159,13 @@ class _Builder:
     # -- walls and openings -------------------------------------------------------------------
 
     def wall(self, wall: WallSpec) -> None:
+        """The wall (one instance), then its doorways and windows along it, then its closets."""
         H, L = wall.height_m, wall.length_m
-        spans = sorted(
-            (o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in wall.openings
+        cuts = sorted(
+            ((o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in wall.openings
+             if o.kind != "closet_door"),
+            key=lambda c: c[2].center_m,
         )
-        cuts = [(lo, hi, o) for lo, hi, o in spans if o.kind != "closet_door"]
         parts: list[trimesh.Trimesh] = []
         jambs: dict[str, tuple[float, float]] = {}
         cursor = 0.0
@@ -149,10 +186,12 @@ class _Builder:
             cursor = hi + jr
         if L - cursor > 1e-6:
             parts.append(self._wall_piece(wall, cursor, L, 0.0, H))
-        rgba = prim.to_rgba(prim.material_rgb(wall.material))
-        self.add(wall.name, "wall", SemanticClass.WALL, parts, rgba)
-        for _, _, o in spans:
+        self.add(wall.name, "wall", SemanticClass.WALL, [(parts, prim.Surface.of(wall.material))])
+        for _, _, o in cuts:
             self.opening(wall, o, jambs.get(o.name, (0.0, 0.0)))
+        for o in wall.openings:
+            if o.kind == "closet_door":
+                self.opening(wall, o, (0.0, 0.0))
 
     def _wall_piece(
         self,
@@ -198,9 +237,35 @@ class _Builder:
             [[*left_pt, z0], [*right_pt, z0], [*right_pt, z1], [*left_pt, z1]], dtype=float
         )
 
+    def _side_space(self, wall: WallSpec, o: OpeningSpec) -> tuple[float, float]:
+        """Free wall length left and right of ``o`` for its casing (the MuJoCo rule)."""
+        spans = sorted((x.center_m - x.width_m / 2, x.center_m + x.width_m / 2, x.name)
+                       for x in wall.openings)
+        i = next(k for k, sp in enumerate(spans) if sp[2] == o.name)
+        lo, hi, _ = spans[i]
+        left = lo if i == 0 else (lo - spans[i - 1][1]) / 2
+        right = wall.length_m - hi if i == len(spans) - 1 else (spans[i + 1][0] - hi) / 2
+        return left, right
+
+    def _casing(self, wall: WallSpec, o: OpeningSpec) -> list[trimesh.Trimesh]:
+        """Casing strips on both faces around a closet door (as the MuJoCo backend's)."""
+        cw, proud = self.cfg.casing_width_m, self.cfg.casing_proud_m
+        left, right = self._side_space(wall, o)
+        wl, wr = (max(min(cw, side - 0.01), 0.0) for side in (left, right))
+        lo, hi = o.center_m - o.width_m / 2, o.center_m + o.width_m / 2
+        h, top = o.height_m, min(cw, wall.height_m - o.height_m)
+        off = wall.thickness_m / 2 + proud / 2
+        strips = [(lo - wl, lo, 0.0, h + top), (hi, hi + wr, 0.0, h + top), (lo, hi, h, h + top)]
+        return [
+            self._wall_piece(wall, s0, s1, z0, z1, proud, sign * off)
+            for sign in (1.0, -1.0)
+            for s0, s1, z0, z1 in strips
+            if s1 - s0 > 1e-6 and z1 - z0 > 1e-6
+        ]
+
     def opening(self, wall: WallSpec, o: OpeningSpec, jambs: tuple[float, float]) -> None:
-        frame_rgba = prim.to_rgba(prim.material_rgb(o.frame_material))
-        panel_rgba = prim.to_rgba(prim.material_rgb(o.panel_material))
+        frame = prim.Surface.of(o.frame_material)
+        panel = prim.Surface.of(o.panel_material)
         c = wall.point_at(o.center_m)
         v = self.viewer_normal(wall, o.center_m)
         lo, hi = o.center_m - o.width_m / 2, o.center_m + o.width_m / 2
@@ -210,8 +275,7 @@ class _Builder:
                 o.name,
                 "doorway",
                 SemanticClass.DOORWAY,
-                self._frame(wall, o, jambs),
-                frame_rgba,
+                [(self._frame(wall, o, jambs), frame)],
                 is_exit=o.is_exit,
             )
             self.openings.append(
@@ -220,29 +284,25 @@ class _Builder:
                 )
             )
             if o.leaf != "none":
-                self.add(
-                    f"{o.name}_leaf",
-                    "door",
-                    SemanticClass.DOOR_LEAF,
-                    [self._leaf(wall, o)],
-                    panel_rgba,
-                )
+                leaf = [self._leaf(wall, o)]
+                self.add(f"{o.name}_leaf", "door", SemanticClass.DOOR_LEAF, [(leaf, panel)])
         elif o.kind == "closet_door":
-            # the wall stays solid; a closed panel stands proud of both faces
+            # the wall stays solid; a closed panel stands proud of both faces, in a casing
             proud = self.cfg.frame_protrusion_m
             off = wall.thickness_m / 2 + proud / 2
             panels = [
                 self._wall_piece(wall, lo, hi, 0.0, z1, proud, sign * off) for sign in (1.0, -1.0)
             ]
-            iid = self.add(o.name, "closet door", SemanticClass.CLOSET_DOOR, panels, panel_rgba)
+            groups = [(panels, panel), (self._casing(wall, o), frame)]
+            iid = self.add(o.name, "closet door", SemanticClass.CLOSET_DOOR, groups)
             face = c + v * (wall.thickness_m / 2 + proud)
             self.openings.append(
                 OpeningTruth(iid, o.name, "closet_door", self._corners(face, v, o.width_m, z0, z1))
             )
         else:  # window
             pane = self._wall_piece(wall, lo, hi, z0, z1, 0.01)
-            rgba = prim.to_rgba(prim.material_rgb("window"), self.cfg.window_alpha)
-            iid = self.add(o.name, "window", SemanticClass.WINDOW, [pane], rgba)
+            glass = prim.Surface.of("window", self.cfg.window_alpha)
+            iid = self.add(o.name, "window", SemanticClass.WINDOW, [([pane], glass)])
             self.openings.append(
                 OpeningTruth(iid, o.name, "window", self._corners(c, v, o.width_m, z0, z1))
             )
@@ -264,11 +324,10 @@ class _Builder:
         z0, z1 = d.bottom_m, d.bottom_m + d.height_m
         panel = prim.box((centre[0], centre[1], (z0 + z1) / 2), (d.width_m, th, d.height_m), yaw)
         if d.kind == "mirror":
-            label, cls, rgb = "mirror", SemanticClass.MIRROR, prim.material_rgb("mirror")
-        else:
-            label = "door painting" if d.kind == "door_painting" else "painting"
-            cls, rgb = SemanticClass.PAINTING, prim.material_rgb(d.material)
-        iid = self.add(d.name, label, cls, [panel], prim.to_rgba(rgb))
+            label, cls, surface = "mirror", SemanticClass.MIRROR, prim.Surface.of("mirror")
+        else:  # paintings, the door-like one included, are "painting"s in both backends
+            label, cls, surface = "painting", SemanticClass.PAINTING, prim.Surface.of(d.material)
+        iid = self.add(d.name, label, cls, [([panel], surface)])
         if d.kind in ("door_painting", "mirror"):
             face = c + n_side * (wall.thickness_m / 2 + th)
             self.openings.append(
@@ -276,49 +335,45 @@ class _Builder:
             )
 
 
+FURNITURE_KINDS = frozenset({"table", "chair", "shelf", "wardrobe", "bed", "sofa"})
+"""Object kinds of class FURNITURE, the rest are OBSTACLEs (the MuJoCo backend's rule)."""
+
+
 def build_scene_instances(
     spec: SceneSpec, config: SceneMeshConfig | None = None
 ) -> tuple[list[SceneInstance], tuple[OpeningTruth, ...]]:
     """All labelled meshes of a scene (our frame) and its door-like regions.
 
-    Order (and so the ids): floors, walls (each followed by its openings and leaves), objects,
-    decor, glass, ceilings.
+    Order (and so the ids), as the MuJoCo backend's: per room its floor then its ceiling;
+    walls (each followed by its doorways with their leaves and windows along it, then its
+    closet doors); decor; glass; objects.
     """
     cfg = config or SceneMeshConfig()
     b = _Builder(spec, cfg)
+    ceiling = spec.ceiling if cfg.ceiling is None else cfg.ceiling
+    top = max(w.height_m for w in spec.walls)
     for room in spec.rooms:
-        b.add(
-            f"floor_{room.name}",
-            "floor",
-            SemanticClass.FLOOR,
-            [prim.flat_polygon(room.polygon, 0.0)],
-            prim.to_rgba(prim.material_rgb(room.floor_material)),
-        )
+        floor = [prim.flat_polygon(room.polygon, 0.0)]
+        b.add(f"{room.name}_floor", "floor", SemanticClass.FLOOR,
+              [(floor, prim.Surface.of(room.floor_material))])
+        if ceiling:
+            lid = [prim.flat_polygon(room.polygon, top, facing_up=False)]
+            b.add(f"{room.name}_ceiling", "ceiling", SemanticClass.CEILING,
+                  [(lid, prim.Surface.of(CEILING_MATERIAL))])
     for wall in spec.walls:
         b.wall(wall)
-    for obj in spec.objects:
-        cls = SemanticClass.OBSTACLE if obj.kind in ("box", "cylinder") else SemanticClass.FURNITURE
-        rgb = prim.material_rgb(obj.material) if obj.material else obj.color
-        b.add(obj.name, obj.label, cls, prim.object_parts(obj), prim.to_rgba(rgb))
     for d in spec.decor:
         b.decor(d)
     for g in spec.glass:
         pane = prim.segment_box(g.start, g.end, g.thickness_m, g.bottom_m, g.bottom_m + g.height_m)
-        b.add(
-            g.name,
-            "glass",
-            SemanticClass.GLASS,
-            [pane],
-            prim.to_rgba(prim.material_rgb("glass"), cfg.window_alpha),
+        b.add(g.name, "glass", SemanticClass.GLASS,
+              [([pane], prim.Surface.of("glass", cfg.window_alpha))])
+    for obj in spec.objects:
+        cls = SemanticClass.FURNITURE if obj.kind in FURNITURE_KINDS else SemanticClass.OBSTACLE
+        surface = (
+            prim.Surface.of(obj.material)
+            if obj.material
+            else prim.Surface(prim.to_rgba(obj.color))
         )
-    if spec.ceiling if cfg.ceiling is None else cfg.ceiling:
-        top = max(w.height_m for w in spec.walls)
-        for room in spec.rooms:
-            b.add(
-                f"ceiling_{room.name}",
-                "ceiling",
-                SemanticClass.CEILING,
-                [prim.flat_polygon(room.polygon, top, facing_up=False)],
-                prim.to_rgba(prim.material_rgb("ceiling")),
-            )
+        b.add(obj.name, obj.label, cls, [(prim.object_parts(obj), surface)])
     return b.instances, tuple(b.openings)

@@ -46,6 +46,8 @@ class HabitatConfig:
             first simulator of the process (Habitat ends the process on EGL failures).
         probe_timeout_s: Time limit of that check in seconds.
         ceiling: Export our scenes with a ceiling; ``None`` follows the scene spec.
+        lighting: How our exported scenes are shaded: ``"unlit"`` (flat: the textures'
+            colours with baked shading) or ``"lit"`` (Phong under Habitat's default lights).
         navmesh_cell_size_m: Horizontal voxel size of the recomputed navmesh (metres).
         navmesh_max_climb_m: Highest step the navmesh climbs (metres).
         random_seed: Habitat's own random seed.
@@ -57,6 +59,7 @@ class HabitatConfig:
     probe_renderer: bool = True
     probe_timeout_s: float = 120.0
     ceiling: bool | None = None
+    lighting: str = "unlit"
     navmesh_cell_size_m: float = 0.05
     navmesh_max_climb_m: float = 0.1
     random_seed: int = 0
@@ -108,6 +111,8 @@ class SceneSource:
         instances: The label table of our exported scenes; ``None``: read Habitat's
             semantic scene.
         openings: Door-like regions (our frame) of our exported scenes.
+        lit: Render with Habitat's default lights (exported ``"lit"`` stages); external
+            scenes use their own light setup.
     """
 
     key: str
@@ -118,6 +123,7 @@ class SceneSource:
     floor_height_m: float | None
     instances: dict[int, InstanceInfo] | None
     openings: tuple[OpeningTruth, ...]
+    lit: bool = False
 
 
 def scene_source(
@@ -142,7 +148,9 @@ def scene_source(
 
     cache = Path(habitat.cache_dir) if habitat.cache_dir else default_cache_dir()
     exported = export_scene_cached(
-        scenario.scene(seed), cache, SceneMeshConfig(ceiling=habitat.ceiling)
+        scenario.scene(seed),
+        cache,
+        SceneMeshConfig(ceiling=habitat.ceiling, lighting=habitat.lighting),
     )
     nav = exported.glb.with_name(
         f"{exported.glb.stem}.r{config.robot_radius_m:.3f}-h{config.robot_height_m:.3f}"
@@ -157,6 +165,7 @@ def scene_source(
         floor_height_m=0.0,
         instances=exported.instances,
         openings=exported.openings,
+        lit=exported.lighting == "lit",
     )
 
 
@@ -194,6 +203,8 @@ def make_configuration(hs: Any, src: SceneSource, config: SimConfig, habitat: Ha
     backend.enable_physics = habitat.enable_physics
     backend.allow_sliding = config.allow_sliding
     backend.random_seed = habitat.random_seed
+    if src.lit:
+        backend.scene_light_setup = hs.gfx.DEFAULT_LIGHTING_KEY
     sensors = [
         camera_spec(hs, SENSOR_RGB, hs.SensorType.COLOR, config),
         camera_spec(hs, SENSOR_DEPTH, hs.SensorType.DEPTH, config),

@@ -47,10 +47,11 @@ def test_glb_is_y_up_with_the_scene_bounds(make_spec: SpecFactory, tmp_path: Pat
     assert np.allclose([lo[0], hi[0]], [x0, x1], atol=1e-6)
     assert np.allclose([lo[1], hi[1]], [0.0, 2.6], atol=1e-6)
     assert np.allclose([lo[2], hi[2]], [-y1, -y0], atol=1e-6)
-    # everything else (frames and closet panels stand 1 cm proud) stays within 1 cm of that
+    # everything else (frames and closet panels stand 1 cm proud, the closet's casing 1.5 cm)
+    # stays within 1.5 cm of that
     blo, bhi = scene.bounds
-    assert np.all(blo >= [x0 - 0.0101, -1e-6, -y1 - 0.0101])
-    assert np.all(bhi <= [x1 + 0.0101, 2.6 + 1e-6, -y0 + 0.0101])
+    assert np.all(blo >= [x0 - 0.0151, -1e-6, -y1 - 0.0151])
+    assert np.all(bhi <= [x1 + 0.0151, 2.6 + 1e-6, -y0 + 0.0151])
 
 
 def test_floor_faces_up_and_walls_stand_up(make_spec: SpecFactory, tmp_path: Path) -> None:
@@ -75,9 +76,12 @@ def test_every_object_has_one_consistent_semantic_id(
     spec = make_spec()
     exp = export_scene(spec, tmp_path)
     scene = _load_glb(exp.glb)
-    extras = {name: g.metadata for name, g in scene.geometry.items()}
+    extras = {g.metadata["name"]: g.metadata for g in scene.geometry.values()}
     ids = [m["semantic_id"] for m in extras.values()]
     assert sorted(ids) == list(range(1, len(ids) + 1))
+    # one node per object and material: the closet door's panels and its casing
+    assert {n for n in scene.geometry if "#" in n} == {"closet#2"}
+    assert scene.geometry["closet#2"].metadata == extras["closet"]
     spec_names = (
         [w.name for w in spec.walls]
         + [o.name for w in spec.walls for o in w.openings]
@@ -142,12 +146,15 @@ def test_semantic_mesh_matches_the_glb(make_spec: SpecFactory, tmp_path: Path) -
     raw = ply.metadata["_ply_raw"]["vertex"]["data"]
     ids = np.asarray(raw["object_id"])
     scene = _load_glb(exp.glb)
+    by_id: dict[int, list[np.ndarray]] = {}
     for g in scene.geometry.values():
-        sid = g.metadata["semantic_id"]
+        by_id.setdefault(g.metadata["semantic_id"], []).append(np.asarray(g.vertices))
+    for sid, parts in by_id.items():
         pts_ply = np.asarray(ply.vertices)[ids == sid]
+        glb_pts = np.concatenate(parts)
         # the PLY is written Z-up (Habitat rotates PLY semantic meshes itself)
         assert np.allclose(
-            np.sort(pts_ply @ R_HAB_OURS.T, axis=0), np.sort(g.vertices, axis=0), atol=1e-5
+            np.sort(pts_ply @ R_HAB_OURS.T, axis=0), np.sort(glb_pts, axis=0), atol=1e-5
         )
         colors = np.column_stack([raw["red"], raw["green"], raw["blue"]])[ids == sid]
         assert (colors == semantic_color(sid)).all()
