@@ -7,8 +7,8 @@
   first named after the object, further ones ``name#2`` ...), each with glTF ``extras``
   ``{"semantic_id", "name", "label", "class", "is_exit"}``. Every primitive has a material: the
   scene material's procedural texture (the MuJoCo backend's images) as ``baseColorTexture``
-  with UVs, or a white one for flat colours, which live in the vertex colours together with
-  the baked shading. Unlit stages (the default) mark every material ``KHR_materials_unlit``.
+  with UVs, or a flat ``baseColorFactor``; unlit stages (the default) bake a brightness per
+  face direction into it and mark every material ``KHR_materials_unlit``.
 * ``S.stage_config.json`` — Habitat stage attributes: ``render_asset``, ``collision_asset``,
   ``semantic_asset``, ``semantic_descriptor_filename``, ``"up": [0, 1, 0]``,
   ``"front": [0, 0, -1]`` (without it Habitat treats a bare GLB as Z-up and the scene comes out

@@ -6,9 +6,9 @@ Boxes, cylinders, flat floor polygons and the furniture shapes of
 (:func:`optisight.scenarios.materials.texture`, the images the MuJoCo backend uses) mapped with
 UVs as MuJoCo maps it — *tiling* materials repeat every ``tile_m`` metres on every face,
 *picture* materials (door panels, paintings) are stretched once over each face, upright — or a
-flat colour, plus per-face shading baked into vertex colours for unlit stages (Habitat renders
-stages without lights by default, so a little baked shading keeps walls and floor apart).
-Uses trimesh only.
+flat colour. Unlit stages get MuJoCo-like brightness baked into the materials by the way faces
+look (:data:`BAKED_LIGHT`: floors brighter than walls, ceilings dark), since Habitat draws them
+without lights. Uses trimesh and Pillow only.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ MATERIAL_RGB: dict[str, tuple[float, float, float]] = {
     "door_frame": (0.95, 0.95, 0.93),
     "door_panel": (0.5, 0.32, 0.2),
     "ceiling": (0.95, 0.95, 0.95),
-    "mirror": (0.75, 0.8, 0.85),
+    "mirror": (0.45, 0.45, 0.47),  # MuJoCo's mirror shows the room; about this on average
     "glass": (0.7, 0.85, 0.95),
     "window": (0.65, 0.8, 0.95),
 }
@@ -243,14 +243,6 @@ def _legs(sx: float, sy: float, leg: float, height: float) -> list[trimesh.Trime
 # ---- colouring ---------------------------------------------------------------------------
 
 
-def shade_factor(normals: np.ndarray) -> np.ndarray:
-    """Baked brightness per face from its unit normal (our frame): tops brightest, bottoms
-    darkest, vertical faces in between and a little different per direction."""
-    n = np.asarray(normals, dtype=float)
-    f = 0.8 + 0.2 * n[:, 2] + 0.07 * n[:, 0] + 0.035 * n[:, 1]
-    return np.clip(f, 0.5, 1.0)
-
-
 @dataclass(frozen=True)
 class Surface:
     """What a group of primitives looks like.
@@ -279,14 +271,30 @@ def texture_image(material: str) -> Image.Image:
     return Image.fromarray(np.ascontiguousarray(texture(material)))
 
 
+BAKED_LIGHT: dict[str, float] = {"up": 0.87, "side": 0.65, "down": 0.25}
+"""Brightness baked into unlit surfaces by the way they face: MuJoCo's mean brightness of
+floors (up), walls (side) and ceilings (down) relative to their textures, over the paper24 start
+views at 160x120 (``benchmarks/habitat_rgb_diff.py``; its lights hang below the ceiling)."""
+
+
+def facing(normals: np.ndarray) -> np.ndarray:
+    """``"up"``, ``"side"`` or ``"down"`` per unit face normal (our frame, Z up)."""
+    nz = np.asarray(normals, dtype=float)[:, 2]
+    return np.where(nz > 0.5, "up", np.where(nz < -0.5, "down", "side"))
+
+
 @cache
-def pbr_material(surface: Surface, unlit: bool) -> trimesh.visual.material.PBRMaterial:
-    """The glTF material of a surface: white (or the flat colour's alpha) base colour with the
-    texture as ``baseColorTexture``; non-metallic, fully rough; blended when translucent."""
-    alpha = surface.rgba[3]
+def pbr_material(
+    surface: Surface, unlit: bool, brightness: float = 1.0
+) -> trimesh.visual.material.PBRMaterial:
+    """The glTF material of a surface: its flat colour times ``brightness`` as the base colour
+    factor (white for textured surfaces), the texture as ``baseColorTexture``; non-metallic,
+    fully rough; blended when translucent."""
+    r, g, b, alpha = surface.rgba
+    factor = [round(min(max(c * brightness, 0.0), 255.0)) for c in (r, g, b)]
     return trimesh.visual.material.PBRMaterial(
-        name=f"{surface.material or 'flat'}{'-unlit' if unlit else ''}-a{alpha}",
-        baseColorFactor=[255, 255, 255, alpha],
+        name=f"{surface.material or 'flat'}-{'unlit' if unlit else 'lit'}-{factor}-{alpha}",
+        baseColorFactor=[*factor, alpha],
         baseColorTexture=texture_image(surface.material) if surface.material else None,
         metallicFactor=0.0,
         roughnessFactor=1.0,
@@ -326,44 +334,32 @@ def face_uv(part: trimesh.Trimesh, tile_m: float | None) -> np.ndarray:
     return uv.reshape(-1, 2)
 
 
-def surface_mesh(
+def surface_meshes(
     parts: Sequence[trimesh.Trimesh], surface: Surface, shade: bool = True, unlit: bool = True
-) -> trimesh.Trimesh:
-    """Concatenate ``parts`` into one mesh with unshared vertices, the surface's glTF material,
-    UVs for its texture, and the flat colour times the baked shading as vertex colours."""
+) -> list[trimesh.Trimesh]:
+    """``parts`` with the surface's glTF material and UVs for its texture, as one mesh (lit, or
+    ``shade=False``) or one per way the faces look (up, side, down; unlit with ``shade``), each
+    with :data:`BAKED_LIGHT` baked into its material's base colour. Vertices are unshared."""
     tile = MATERIALS[surface.material].tile_m if surface.material else None
     verts, uvs, normals = [], [], []
     for part in parts:
         p = part.copy()
         p.unmerge_vertices()
-        verts.append(np.asarray(p.vertices, dtype=float)[np.asarray(p.faces)].reshape(-1, 3))
-        uvs.append(face_uv(p, tile))
+        verts.append(np.asarray(p.vertices, dtype=float)[np.asarray(p.faces)])
+        uvs.append(face_uv(p, tile).reshape(-1, 3, 2))
         normals.append(np.asarray(p.face_normals, dtype=float))
-    v = np.concatenate(verts)
-    faces = np.arange(len(v)).reshape(-1, 3)
-    mesh = trimesh.Trimesh(vertices=v, faces=faces, process=False)
-    n = np.concatenate(normals)
-    factor = shade_factor(n) if shade else np.ones(len(n))
-    rgb = np.clip(np.outer(factor, surface.rgba[:3]), 0, 255).round().astype(np.uint8)
-    face_rgba = np.column_stack([rgb, np.full(len(rgb), surface.rgba[3], dtype=np.uint8)])
-    mesh.visual = trimesh.visual.TextureVisuals(
-        uv=np.concatenate(uvs) if surface.material else None,
-        material=pbr_material(surface, unlit),
-    )
-    mesh.visual.vertex_attributes["color"] = np.repeat(face_rgba, 3, axis=0)
-    return mesh
-
-
-def colored(parts: Sequence[trimesh.Trimesh], rgba: RGBA, shade: bool = True) -> trimesh.Trimesh:
-    """Concatenate ``parts`` into one mesh with per-face colours baked into unshared vertices."""
-    mesh: trimesh.Trimesh = (
-        trimesh.util.concatenate(list(parts)) if len(parts) > 1 else parts[0].copy()  # type: ignore[assignment]
-    )
-    mesh.unmerge_vertices()
-    factor = shade_factor(mesh.face_normals) if shade else np.ones(len(mesh.faces))
-    rgb = np.clip(np.outer(factor, rgba[:3]), 0, 255).round().astype(np.uint8)
-    face_rgba = np.column_stack([rgb, np.full(len(rgb), rgba[3], dtype=np.uint8)])
-    vertex_rgba = np.zeros((len(mesh.vertices), 4), dtype=np.uint8)
-    vertex_rgba[mesh.faces.reshape(-1)] = np.repeat(face_rgba, 3, axis=0)
-    mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=vertex_rgba)
-    return mesh
+    tri, uv, n = np.concatenate(verts), np.concatenate(uvs), np.concatenate(normals)
+    side = facing(n) if shade else np.full(len(n), "all")
+    out = []
+    for key in ("up", "side", "down", "all"):
+        sel = side == key
+        if not sel.any():
+            continue
+        v = tri[sel].reshape(-1, 3)
+        mesh = trimesh.Trimesh(vertices=v, faces=np.arange(len(v)).reshape(-1, 3), process=False)
+        mesh.visual = trimesh.visual.TextureVisuals(
+            uv=uv[sel].reshape(-1, 2) if surface.material else None,
+            material=pbr_material(surface, unlit, BAKED_LIGHT.get(key, 1.0)),
+        )
+        out.append(mesh)
+    return out

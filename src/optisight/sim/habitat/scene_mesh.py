@@ -38,7 +38,6 @@ from optisight.scenarios.spec import DecorSpec, OpeningSpec, SceneSpec, WallSpec
 from optisight.sim.habitat import primitives as prim
 from optisight.types import InstanceInfo, OpeningTruth, SemanticClass
 
-
 LIGHTING = ("unlit", "lit")
 """How an exported stage is shaded (:attr:`SceneMeshConfig.lighting`)."""
 
@@ -55,7 +54,8 @@ class SceneMeshConfig:
         lighting: ``"unlit"``: every material carries ``KHR_materials_unlit`` and the stage
             config asks for flat shading (colours as the textures, plus the baked shading);
             ``"lit"``: plain PBR materials, Phong shading and Habitat's default lights.
-        shade: Bake per-face shading into the vertex colours (unlit stages only).
+        shade: Bake MuJoCo-like brightness by face direction into the materials
+            (:data:`~optisight.sim.habitat.primitives.BAKED_LIGHT`; unlit stages only).
         frame_width_m: Width of door jambs and headers (metres).
         frame_protrusion_m: How far door frames stand proud of each wall face (metres).
         decor_thickness_m: Thickness of paintings and mirrors (metres).
@@ -95,7 +95,7 @@ class SceneInstance:
         semantic_class: Coarse class.
         is_exit: True for the exit doorway's frame.
         surfaces: One textured (or flat-coloured) mesh per material, in OUR world frame
-            (Z up, metres), each with its glTF material, UVs and vertex colours.
+            (Z up, metres), each with its glTF material and UVs.
     """
 
     instance_id: int
@@ -136,9 +136,10 @@ class _Builder:
         iid = len(self.instances) + 1
         shade = self.cfg.shade and self.cfg.unlit
         surfaces = tuple(
-            prim.surface_mesh(parts, surface, shade=shade, unlit=self.cfg.unlit)
+            mesh
             for parts, surface in groups
             if parts
+            for mesh in prim.surface_meshes(parts, surface, shade=shade, unlit=self.cfg.unlit)
         )
         self.instances.append(SceneInstance(iid, name, label, cls, is_exit, surfaces))
         return iid

@@ -35,6 +35,13 @@ def _ours(points_hab: np.ndarray) -> np.ndarray:
     return point_from_habitat(points_hab)
 
 
+def _object(scene: trimesh.Scene, name: str) -> trimesh.Trimesh:
+    """All nodes of one object (one per material and face direction) as one mesh."""
+    parts = [g for g in scene.geometry.values() if g.metadata.get("name") == name]
+    assert parts, f"{name} missing from the GLB"
+    return trimesh.util.concatenate([trimesh.Trimesh(p.vertices, p.faces) for p in parts])
+
+
 def test_glb_is_y_up_with_the_scene_bounds(make_spec: SpecFactory, tmp_path: Path) -> None:
     spec = make_spec()
     exp = export_scene(spec, tmp_path)
@@ -63,7 +70,7 @@ def test_floor_faces_up_and_walls_stand_up(make_spec: SpecFactory, tmp_path: Pat
         assert np.allclose(g.vertices[:, 1], 0.0)
     ceilings = [g for g in scene.geometry.values() if g.metadata.get("class") == "ceiling"]
     assert ceilings and all(np.allclose(g.face_normals, [0.0, -1.0, 0.0]) for g in ceilings)
-    south = scene.geometry["south"]
+    south = _object(scene, "south")
     assert south.vertices[:, 1].min() == pytest.approx(0.0)
     assert south.vertices[:, 1].max() == pytest.approx(2.6)
     # the south wall (our y = 0, thickness 0.12) is thin along habitat Z
@@ -79,9 +86,10 @@ def test_every_object_has_one_consistent_semantic_id(
     extras = {g.metadata["name"]: g.metadata for g in scene.geometry.values()}
     ids = [m["semantic_id"] for m in extras.values()]
     assert sorted(ids) == list(range(1, len(ids) + 1))
-    # one node per object and material: the closet door's panels and its casing
-    assert {n for n in scene.geometry if "#" in n} == {"closet#2"}
-    assert scene.geometry["closet#2"].metadata == extras["closet"]
+    # one node per object, material and face direction; every node carries its object's extras
+    for node, g in scene.geometry.items():
+        assert node.split("#")[0] == g.metadata["name"]
+        assert g.metadata == extras[g.metadata["name"]]
     spec_names = (
         [w.name for w in spec.walls]
         + [o.name for w in spec.walls for o in w.openings]
@@ -184,7 +192,7 @@ def test_exit_opening_is_seen_from_the_start_room(make_spec: SpecFactory, tmp_pa
 def test_open_leaf_follows_the_footprint(make_spec: SpecFactory, tmp_path: Path) -> None:
     spec = make_spec()
     exp = export_scene(spec, tmp_path)
-    leaf = _load_glb(exp.glb).geometry["exit_leaf"]
+    leaf = _object(_load_glb(exp.glb), "exit_leaf")
     wall = next(w for w in spec.walls if w.name == "mid")
     hinge, tip = door_leaf_segment(wall, wall.openings[0])
     xy = _ours(leaf.vertices)[:, :2]
