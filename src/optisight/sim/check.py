@@ -94,7 +94,8 @@ def _check(sim: Simulator, seed: int) -> None:
         abs(axis[2] + math.sin(math.radians(40.0))) < 1e-6,
         f"at tilt -40 deg the optical axis must point down by 40 deg, got z={axis[2]:.6f}",
     )
-    _expect(o.time_s > prev.time_s, "SET_TILT must advance time")
+    already = abs(prev.camera_tilt_rad - math.radians(-40.0)) < _ATOL_RAD  # e.g. a -40 start
+    _expect(already or o.time_s > prev.time_s, "SET_TILT must advance time")
     prev = o
     res = _step(sim, Action.tilt(0.0), prev)
     prev = res.observation

@@ -126,3 +126,40 @@ def test_navmesh_oracle_on_an_exported_scene_used_as_external(
     assert oracle.clearance_m((2.8, 2.2)) == pytest.approx(math.hypot(0.2, 0.35), abs=0.06)
     # the open leaf's tip passes 0.22 m from the start: off the eroded navmesh, no clearance
     assert oracle.clearance_m((3.0, 2.0)) == 0.0
+
+
+def test_rgb_shows_the_textures_at_mujoco_like_brightness(
+    make_sim: Any, make_spec: Callable[..., SceneSpec], make_scenario: Callable[..., Any]
+) -> None:
+    from optisight.scenarios.materials import texture
+    from optisight.sim.habitat.primitives import BAKED_LIGHT
+
+    sim = make_sim(make_scenario(make_spec(), Pose(1.5, 2.2, 0.0)))
+    obs, _ = sim.reset(seed=0)
+    gt = obs.ground_truth
+    assert gt is not None
+    ids = {info.name: i for i, info in gt.instances.items()}
+    wall = obs.rgb[gt.instance_ids == ids["mid"]].astype(float)
+    floor = obs.rgb[gt.instance_ids == ids["start_floor"]].astype(float)
+    assert len(wall) > 500 and len(floor) > 200
+    # unlit: the texture's colours times the baked brightness of walls / floors (not ~10 %)
+    for pixels, material, facing in ((wall, "paint_beige", "side"), (floor, "wood_floor", "up")):
+        expected = texture(material).reshape(-1, 3).mean(axis=0) * BAKED_LIGHT[facing]
+        assert np.allclose(pixels.mean(axis=0), expected, rtol=0.12), material
+    # textured, not flat: the wood planks vary far more than the matte paint
+    assert floor.std(axis=0).mean() > 3 * wall.std(axis=0).mean() > 0
+
+
+def test_the_renderer_probe_is_remembered_for_workers(make_sim: Any) -> None:
+    import os
+
+    from optisight.sim.habitat.renderer import PROBED_ENV
+
+    make_sim().reset(seed=0)  # default device: -1 (no CUDA device needed)
+    assert "-1" in os.environ[PROBED_ENV].split(",")
+
+
+def test_habitat_version_is_the_installed_one(habitat_sim: Any) -> None:
+    from optisight.sim.habitat import habitat_version
+
+    assert habitat_version() == habitat_sim.__version__

@@ -21,6 +21,15 @@ def test_check_simulator_passes_for_the_mujoco_backend(make_sim) -> None:
     check_simulator(sim)
 
 
+def test_check_simulator_accepts_a_scenario_that_starts_tilted_down() -> None:
+    from optisight.scenarios.suites import get_scenario
+    from optisight.sim.mujoco.simulator import MujocoSimulator
+
+    scenario = get_scenario("exit-extreme-viewpoint-04-v1")
+    assert scenario.start_tilt_deg == -40.0  # SET_TILT -40 then changes nothing, takes no time
+    check_simulator(MujocoSimulator(scenario, SimConfig(width=64, height=48)))
+
+
 def test_check_simulator_catches_a_backend_that_turns_wrongly(make_sim) -> None:
     sim, _ = make_sim(pose=Pose(1.0, 1.5, 0.3))
     real_step = sim.step
