@@ -110,7 +110,7 @@ class SceneInstance:
         """All triangles of the object as one mesh (geometry only)."""
         if len(self.surfaces) == 1:
             return self.surfaces[0]
-        return trimesh.util.concatenate(list(self.surfaces))  # type: ignore[no-any-return]
+        return trimesh.util.concatenate(list(self.surfaces))  # type: ignore[return-value]
 
     def info(self) -> InstanceInfo:
         """The simulator label-table entry."""
