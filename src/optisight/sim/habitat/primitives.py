@@ -1,14 +1,14 @@
 """Triangle-mesh primitives for the GLB export, built in OUR world frame (Z up, metres).
 
-Boxes, cylinders, flat floor polygons and the furniture shapes of
-:class:`~optisight.scenarios.spec.ObjectSpec` (``table``, ``chair`` ...), and their surfaces
+Boxes, cylinders, flat floor polygons and the furniture of
+:class:`~optisight.scenarios.spec.ObjectSpec` (the MuJoCo backend's parts), and their surfaces
 (:func:`surface_mesh`): the procedural texture of a scene material
 (:func:`optisight.scenarios.materials.texture`, the images the MuJoCo backend uses) mapped with
 UVs as MuJoCo maps it — *tiling* materials repeat every ``tile_m`` metres on every face,
 *picture* materials (door panels, paintings) are stretched once over each face, upright — or a
 flat colour. Unlit stages get MuJoCo-like brightness baked into the materials by the way faces
 look (:data:`BAKED_LIGHT`: floors brighter than walls, ceilings dark), since Habitat draws them
-without lights. Uses trimesh and Pillow only.
+without lights. Uses trimesh and Pillow (and MuJoCo's furniture part list).
 """
 
 from __future__ import annotations
@@ -168,79 +168,52 @@ def flat_polygon(polygon: Any, z_m: float, facing_up: bool = True) -> trimesh.Tr
 
 # ---- furniture ---------------------------------------------------------------------------
 
+OBJECT_ROLE_RGB = {"leaf": (0.2, 0.5, 0.18)}
+"""Fixed colours of furniture colour roles (the MuJoCo backend's); see :func:`object_groups`."""
 
-def object_parts(obj: ObjectSpec) -> list[trimesh.Trimesh]:
-    """The primitives of a piece of furniture, placed in the world.
 
-    Shapes are built in the object's frame (footprint centred on the origin, local +X along
-    ``size[0]``) then turned by ``yaw_deg`` and moved to ``position``. Backs of chairs and beds
-    are at local -X; the back of a sofa is at local -Y.
+def _role_rgb(role: str, rgb: np.ndarray) -> tuple[float, float, float]:
+    if role == "dark":
+        return tuple(rgb * 0.55)  # type: ignore[return-value]
+    if role == "soft":
+        return tuple(np.clip(rgb * 0.8 + 0.15, 0.0, 1.0))  # type: ignore[return-value]
+    return OBJECT_ROLE_RGB[role]
+
+
+def object_groups(obj: ObjectSpec) -> list[tuple[list[trimesh.Trimesh], Surface]]:
+    """The primitives of a piece of furniture, placed in the world, grouped by surface.
+
+    The parts are the MuJoCo backend's (:func:`optisight.sim.mujoco.furniture.object_parts`:
+    boxes, cylinders and ellipsoids in the object's frame), turned by ``yaw_deg`` and moved to
+    ``position``, so both backends show the same shapes. Colour roles as there: ``main`` is the
+    object's material (or colour), ``dark`` and ``soft`` are shades of its colour, ``leaf`` green.
     """
-    sx, sy, sz = obj.size
-    parts: list[trimesh.Trimesh] = []
-    kind = obj.kind
-    if kind in ("box", "wardrobe"):
-        parts.append(box((0, 0, sz / 2), (sx, sy, sz)))
-    elif kind == "cylinder":
-        parts.append(cylinder((0, 0), (sx, sy), 0.0, sz))
-    elif kind == "table":
-        top = min(0.04, 0.1 * sz)
-        leg = min(0.06, 0.12 * min(sx, sy))
-        parts.append(box((0, 0, sz - top / 2), (sx, sy, top)))
-        parts += _legs(sx, sy, leg, sz - top)
-    elif kind == "chair":
-        seat_z, slab = 0.5 * sz, min(0.05, 0.08 * sz)
-        leg = min(0.045, 0.1 * min(sx, sy))
-        parts.append(box((0, 0, seat_z - slab / 2), (sx, sy, slab)))
-        parts += _legs(sx, sy, leg, seat_z - slab)
-        back = min(0.05, 0.12 * sx)
-        parts.append(box((-sx / 2 + back / 2, 0, (seat_z + sz) / 2), (back, sy, sz - seat_z)))
-    elif kind == "shelf":
-        side = min(0.03, 0.1 * sx)
-        parts.append(box((-sx / 2 + side / 2, 0, sz / 2), (side, sy, sz)))
-        parts.append(box((sx / 2 - side / 2, 0, sz / 2), (side, sy, sz)))
-        parts.append(box((0, -sy / 2 + side / 2, sz / 2), (sx - 2 * side, side, sz)))
-        for k in range(5):
-            z = side / 2 + k * (sz - side) / 4
-            parts.append(box((0, 0, z), (sx - 2 * side, sy, side)))
-    elif kind == "plant":
-        pot_h = 0.35 * sz
-        parts.append(cylinder((0, 0), (0.6 * sx, 0.6 * sy), 0.0, pot_h))
-        parts.append(ellipsoid((0, 0, pot_h + (sz - pot_h) / 2), (sx, sy, sz - pot_h)))
-    elif kind == "bed":
-        base = 0.5 * sz
-        head = min(0.08, 0.05 * sx)
-        parts.append(box((head / 2, 0, base / 2), (sx - head, sy, base)))
-        parts.append(box((-sx / 2 + head / 2, 0, sz / 2), (head, sy, sz)))
-    elif kind == "sofa":
-        seat = 0.45 * sz
-        back = min(0.2, 0.25 * sy)
-        arm = min(0.15, 0.1 * sx)
-        parts.append(box((0, back / 2, seat / 2), (sx - 2 * arm, sy - back, seat)))
-        parts.append(box((0, -sy / 2 + back / 2, sz / 2), (sx, back, sz)))
-        arm_h = 0.65 * sz
-        for sgn in (-1.0, 1.0):
-            parts.append(
-                box((sgn * (sx / 2 - arm / 2), back / 2, arm_h / 2), (arm, sy - back, arm_h))
-            )
-    else:  # pragma: no cover - the spec's Literal forbids other kinds
-        raise ValueError(f"unknown object kind {kind!r}")
+    import mujoco
+
+    from optisight.sim.mujoco.furniture import object_parts
+
     T = trimesh.transformations.rotation_matrix(math.radians(obj.yaw_deg), [0.0, 0.0, 1.0])
     T[:2, 3] = obj.position
-    for p in parts:
-        p.apply_transform(T)
-    return parts
-
-
-def _legs(sx: float, sy: float, leg: float, height: float) -> list[trimesh.Trimesh]:
-    return [
-        box((i * (sx / 2 - leg / 2), j * (sy / 2 - leg / 2), height / 2), (leg, leg, height))
-        for i in (-1.0, 1.0)
-        for j in (-1.0, 1.0)
-    ]
-
-
-# ---- colouring ---------------------------------------------------------------------------
+    rgb = np.asarray(obj.color, dtype=float)
+    groups: dict[str, list[trimesh.Trimesh]] = {}
+    for _, gtype, c, size, role in object_parts(obj):
+        if gtype == mujoco.mjtGeom.mjGEOM_BOX:
+            mesh = box(c, [2 * size[0], 2 * size[1], 2 * size[2]])
+        elif gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            d = 2 * size[0]
+            mesh = cylinder(c[:2], (d, d), c[2] - size[1], c[2] + size[1])
+        else:  # mjGEOM_ELLIPSOID
+            mesh = ellipsoid(c, [2 * size[0], 2 * size[1], 2 * size[2]])
+        mesh.apply_transform(T)
+        groups.setdefault(role, []).append(mesh)
+    out = []
+    for role, parts in groups.items():
+        if role == "main":
+            surface = Surface.of(obj.material) if obj.material else Surface(to_rgba(rgb))
+        else:
+            surface = Surface(to_rgba(_role_rgb(role, rgb)))
+        out.append((parts, surface))
+    return out
 
 
 @dataclass(frozen=True)

@@ -371,10 +371,5 @@ def build_scene_instances(
               [([pane], prim.Surface.of("glass", cfg.window_alpha))])
     for obj in spec.objects:
         cls = SemanticClass.FURNITURE if obj.kind in FURNITURE_KINDS else SemanticClass.OBSTACLE
-        surface = (
-            prim.Surface.of(obj.material)
-            if obj.material
-            else prim.Surface(prim.to_rgba(obj.color))
-        )
-        b.add(obj.name, obj.label, cls, [(prim.object_parts(obj), surface)])
+        b.add(obj.name, obj.label, cls, prim.object_groups(obj))
     return b.instances, tuple(b.openings)

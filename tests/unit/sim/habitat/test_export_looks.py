@@ -47,16 +47,16 @@ def test_every_primitive_has_a_material_and_textures_have_uvs(
     assert "KHR_materials_unlit" in tree["extensionsUsed"]
     materials = tree["materials"]
     assert all("KHR_materials_unlit" in m.get("extensions", {}) for m in materials)
-    textured = 0
+    always_textured = {"wall", "floor", "ceiling", "doorway", "door_leaf", "closet_door"}
     for mesh in tree["meshes"]:
         for primitive in mesh["primitives"]:
             material = materials[primitive["material"]]  # KeyError: no material
             pbr = material["pbrMetallicRoughness"]
             if "baseColorTexture" in pbr:
-                textured += 1
                 assert "TEXCOORD_0" in primitive["attributes"]
+            else:
+                assert mesh["extras"]["class"] not in always_textured, mesh["name"]
             assert "COLOR_0" not in primitive["attributes"]  # colour lives in the material
-    assert textured > len(tree["meshes"]) // 2  # walls, floors, frames, doors, paintings
     stage = json.loads(exp.stage_config.read_text())
     assert stage["shader_type"] == "flat" and stage["force_flat_shading"] is True
 
