@@ -209,7 +209,7 @@ def object_groups(obj: ObjectSpec) -> list[tuple[list[trimesh.Trimesh], Surface]
     out = []
     for role, parts in groups.items():
         if role == "main":
-            surface = Surface.of(obj.material) if obj.material else Surface(to_rgba(rgb))
+            surface = Surface.of(obj.material) if obj.material else Surface(to_rgba(obj.color))
         else:
             surface = Surface(to_rgba(_role_rgb(role, rgb)))
         out.append((parts, surface))
