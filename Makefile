@@ -14,7 +14,7 @@ OUT ?= outputs/demo
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test test-fast lint typecheck sysdeps test-sysdeps clean
+.PHONY: demo test test-fast test-habitat lint typecheck sysdeps test-sysdeps clean
 
 # $(call need_pkgs,PACKAGES,WHY): install Debian packages as root, else print the command
 define need_pkgs
@@ -59,6 +59,16 @@ test: test-sysdeps $(VENV)/.test
 # Leaves out the tests marked slow (listed in tests/slow_tests.txt: measured over ~10 s).
 test-fast: sysdeps $(VENV)/.test
 	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
+
+# Habitat-Sim tests, in a process of their own (MuJoCo cannot render once a Habitat simulator
+# existed in a process). Not part of `make test`. HABITAT_PYTHON: a Python that imports
+# habitat_sim and has OptiSight installed, e.g. a conda env's (docs/habitat.md).
+HABITAT_PYTHON ?= python
+test-habitat:
+	@$(HABITAT_PYTHON) -c 'import habitat_sim' 2>/dev/null || { \
+	  echo "HABITAT_PYTHON=$(HABITAT_PYTHON) cannot import habitat_sim; install it (docs/habitat.md)"; \
+	  echo "and run: make test-habitat HABITAT_PYTHON=/path/to/env/bin/python"; exit 1; }
+	$(HABITAT_PYTHON) -m pytest -m habitat tests/unit/sim/habitat $(PYTEST_ARGS)
 
 lint: $(VENV)/.test
 	$(BIN)/ruff check src tests benchmarks

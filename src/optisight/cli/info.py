@@ -24,7 +24,8 @@ EXTRAS: dict[str, tuple[str, ...]] = {
 }
 """Extra name -> the top-level modules it provides."""
 
-_DISTRIBUTIONS = {"habitat_sim": "habitat-sim", "rerun": "rerun-sdk"}
+_DISTRIBUTIONS = {"rerun": "rerun-sdk"}
+"""Module -> its distribution, where the names differ (habitat_sim is looked up apart)."""
 
 
 def register(subparsers: Any) -> None:
@@ -37,6 +38,11 @@ def register(subparsers: Any) -> None:
 
 
 def _version(module: str) -> str | None:
+    if module == "habitat_sim":
+        # whatever the distribution is called (habitat-sim, a community wheel, conda ...)
+        from optisight.sim.habitat import habitat_version
+
+        return habitat_version()
     try:
         return importlib.metadata.version(_DISTRIBUTIONS.get(module, module))
     except importlib.metadata.PackageNotFoundError:

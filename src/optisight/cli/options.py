@@ -54,6 +54,7 @@ FLAG_PATHS: dict[str, str] = {
     "width": "sim_config.width",
     "height": "sim_config.height",
     "max_actions": "agent_config.max_actions",
+    "habitat_gpu_device": "sim_config.habitat_gpu_device_id",
 }
 """Convenience flag (argparse dest) -> the RunConfig path it sets."""
 
@@ -183,6 +184,14 @@ def add_agent_options(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         help=f"action budget per episode (default {d.agent_config.max_actions})",
+    )
+    g.add_argument(
+        "--habitat-gpu-device",
+        type=int,
+        default=None,
+        metavar="N",
+        help="--sim habitat: CUDA device of the EGL renderer (default "
+        f"{d.sim_config.habitat_gpu_device_id}: let EGL choose; works headless without a GPU)",
     )
 
 

@@ -1,9 +1,14 @@
 """Triangle-mesh primitives for the GLB export, built in OUR world frame (Z up, metres).
 
-Boxes, cylinders, flat floor polygons and the furniture shapes of
-:class:`~optisight.scenarios.spec.ObjectSpec` (``table``, ``chair`` ...), plus the flat colour
-palette and the per-face shading baked into vertex colours (Habitat renders stages without
-lights by default, so a little baked shading keeps walls and floor apart). Uses trimesh only.
+Boxes, cylinders, flat floor polygons and the furniture of
+:class:`~optisight.scenarios.spec.ObjectSpec` (the MuJoCo backend's parts), and their surfaces
+(:func:`surface_mesh`): the procedural texture of a scene material
+(:func:`optisight.scenarios.materials.texture`, the images the MuJoCo backend uses) mapped with
+UVs as MuJoCo maps it — *tiling* materials repeat every ``tile_m`` metres on every face,
+*picture* materials (door panels, paintings) are stretched once over each face, upright — or a
+flat colour. Unlit stages get MuJoCo-like brightness baked into the materials by the way faces
+look (:data:`BAKED_LIGHT`: floors brighter than walls, ceilings dark), since Habitat draws them
+without lights. Uses trimesh and Pillow (and MuJoCo's furniture part list).
 """
 
 from __future__ import annotations
@@ -11,11 +16,15 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 import numpy as np
 import trimesh
+from PIL import Image
 
+from optisight.scenarios.materials import MATERIALS, texture
 from optisight.scenarios.spec import ObjectSpec, polygon_area
 
 RGBA = tuple[int, int, int, int]
@@ -34,7 +43,7 @@ MATERIAL_RGB: dict[str, tuple[float, float, float]] = {
     "door_frame": (0.95, 0.95, 0.93),
     "door_panel": (0.5, 0.32, 0.2),
     "ceiling": (0.95, 0.95, 0.95),
-    "mirror": (0.75, 0.8, 0.85),
+    "mirror": (0.45, 0.45, 0.47),  # MuJoCo's mirror shows the room; about this on average
     "glass": (0.7, 0.85, 0.95),
     "window": (0.65, 0.8, 0.95),
 }
@@ -159,99 +168,170 @@ def flat_polygon(polygon: Any, z_m: float, facing_up: bool = True) -> trimesh.Tr
 
 # ---- furniture ---------------------------------------------------------------------------
 
+OBJECT_ROLE_RGB = {"leaf": (0.2, 0.5, 0.18)}
+"""Fixed colours of furniture colour roles (the MuJoCo backend's); see :func:`object_groups`."""
 
-def object_parts(obj: ObjectSpec) -> list[trimesh.Trimesh]:
-    """The primitives of a piece of furniture, placed in the world.
 
-    Shapes are built in the object's frame (footprint centred on the origin, local +X along
-    ``size[0]``) then turned by ``yaw_deg`` and moved to ``position``. Backs of chairs and beds
-    are at local -X; the back of a sofa is at local -Y.
+def _role_rgb(role: str, rgb: np.ndarray) -> tuple[float, float, float]:
+    if role == "dark":
+        return tuple(rgb * 0.55)  # type: ignore[return-value]
+    if role == "soft":
+        return tuple(np.clip(rgb * 0.8 + 0.15, 0.0, 1.0))  # type: ignore[return-value]
+    return OBJECT_ROLE_RGB[role]
+
+
+def object_groups(obj: ObjectSpec) -> list[tuple[list[trimesh.Trimesh], Surface]]:
+    """The primitives of a piece of furniture, placed in the world, grouped by surface.
+
+    The parts are the MuJoCo backend's (:func:`optisight.sim.mujoco.furniture.object_parts`:
+    boxes, cylinders and ellipsoids in the object's frame), turned by ``yaw_deg`` and moved to
+    ``position``, so both backends show the same shapes. Colour roles as there: ``main`` is the
+    object's material (or colour), ``dark`` and ``soft`` are shades of its colour, ``leaf`` green.
     """
-    sx, sy, sz = obj.size
-    parts: list[trimesh.Trimesh] = []
-    kind = obj.kind
-    if kind in ("box", "wardrobe"):
-        parts.append(box((0, 0, sz / 2), (sx, sy, sz)))
-    elif kind == "cylinder":
-        parts.append(cylinder((0, 0), (sx, sy), 0.0, sz))
-    elif kind == "table":
-        top = min(0.04, 0.1 * sz)
-        leg = min(0.06, 0.12 * min(sx, sy))
-        parts.append(box((0, 0, sz - top / 2), (sx, sy, top)))
-        parts += _legs(sx, sy, leg, sz - top)
-    elif kind == "chair":
-        seat_z, slab = 0.5 * sz, min(0.05, 0.08 * sz)
-        leg = min(0.045, 0.1 * min(sx, sy))
-        parts.append(box((0, 0, seat_z - slab / 2), (sx, sy, slab)))
-        parts += _legs(sx, sy, leg, seat_z - slab)
-        back = min(0.05, 0.12 * sx)
-        parts.append(box((-sx / 2 + back / 2, 0, (seat_z + sz) / 2), (back, sy, sz - seat_z)))
-    elif kind == "shelf":
-        side = min(0.03, 0.1 * sx)
-        parts.append(box((-sx / 2 + side / 2, 0, sz / 2), (side, sy, sz)))
-        parts.append(box((sx / 2 - side / 2, 0, sz / 2), (side, sy, sz)))
-        parts.append(box((0, -sy / 2 + side / 2, sz / 2), (sx - 2 * side, side, sz)))
-        for k in range(5):
-            z = side / 2 + k * (sz - side) / 4
-            parts.append(box((0, 0, z), (sx - 2 * side, sy, side)))
-    elif kind == "plant":
-        pot_h = 0.35 * sz
-        parts.append(cylinder((0, 0), (0.6 * sx, 0.6 * sy), 0.0, pot_h))
-        parts.append(ellipsoid((0, 0, pot_h + (sz - pot_h) / 2), (sx, sy, sz - pot_h)))
-    elif kind == "bed":
-        base = 0.5 * sz
-        head = min(0.08, 0.05 * sx)
-        parts.append(box((head / 2, 0, base / 2), (sx - head, sy, base)))
-        parts.append(box((-sx / 2 + head / 2, 0, sz / 2), (head, sy, sz)))
-    elif kind == "sofa":
-        seat = 0.45 * sz
-        back = min(0.2, 0.25 * sy)
-        arm = min(0.15, 0.1 * sx)
-        parts.append(box((0, back / 2, seat / 2), (sx - 2 * arm, sy - back, seat)))
-        parts.append(box((0, -sy / 2 + back / 2, sz / 2), (sx, back, sz)))
-        arm_h = 0.65 * sz
-        for sgn in (-1.0, 1.0):
-            parts.append(
-                box((sgn * (sx / 2 - arm / 2), back / 2, arm_h / 2), (arm, sy - back, arm_h))
-            )
-    else:  # pragma: no cover - the spec's Literal forbids other kinds
-        raise ValueError(f"unknown object kind {kind!r}")
+    from optisight.sim.mujoco.furniture import SHAPE_NAMES, object_parts
+
     T = trimesh.transformations.rotation_matrix(math.radians(obj.yaw_deg), [0.0, 0.0, 1.0])
     T[:2, 3] = obj.position
-    for p in parts:
-        p.apply_transform(T)
-    return parts
+    rgb = np.asarray(obj.color, dtype=float)
+    groups: dict[str, list[trimesh.Trimesh]] = {}
+    for _, gtype, c, size, role in object_parts(obj):
+        shape = SHAPE_NAMES[int(gtype)]
+        if shape == "box":
+            mesh = box(c, [2 * size[0], 2 * size[1], 2 * size[2]])
+        elif shape == "cylinder":
+            d = 2 * size[0]
+            mesh = cylinder(c[:2], (d, d), c[2] - size[1], c[2] + size[1])
+        else:  # ellipsoid
+            mesh = ellipsoid(c, [2 * size[0], 2 * size[1], 2 * size[2]])
+        mesh.apply_transform(T)
+        groups.setdefault(role, []).append(mesh)
+    out = []
+    for role, parts in groups.items():
+        if role == "main":
+            surface = Surface.of(obj.material) if obj.material else Surface(to_rgba(obj.color))
+        else:
+            surface = Surface(to_rgba(_role_rgb(role, rgb)))
+        out.append((parts, surface))
+    return out
 
 
-def _legs(sx: float, sy: float, leg: float, height: float) -> list[trimesh.Trimesh]:
-    return [
-        box((i * (sx / 2 - leg / 2), j * (sy / 2 - leg / 2), height / 2), (leg, leg, height))
-        for i in (-1.0, 1.0)
-        for j in (-1.0, 1.0)
-    ]
+@dataclass(frozen=True)
+class Surface:
+    """What a group of primitives looks like.
+
+    Attributes:
+        rgba: Flat 8-bit colour (multiplies the texture, if any).
+        material: A scene material name of :data:`~optisight.scenarios.materials.MATERIALS`
+            whose procedural texture is mapped onto the faces, or ``None`` for a flat colour.
+    """
+
+    rgba: RGBA
+    material: str | None = None
+
+    @classmethod
+    def of(cls, material: str, alpha: float = 1.0) -> Surface:
+        """The textured surface of a scene material, or its flat palette colour when the name
+        has no texture (``glass``, ``mirror``, ``window`` ...)."""
+        if material in MATERIALS:
+            return cls((255, 255, 255, round(255 * alpha)), material)
+        return cls(to_rgba(material_rgb(material), alpha))
 
 
-# ---- colouring ---------------------------------------------------------------------------
+@cache
+def texture_image(material: str) -> Image.Image:
+    """The (cached) PIL image of a material's default procedural texture."""
+    return Image.fromarray(np.ascontiguousarray(texture(material)))
 
 
-def shade_factor(normals: np.ndarray) -> np.ndarray:
-    """Baked brightness per face from its unit normal (our frame): tops brightest, bottoms
-    darkest, vertical faces in between and a little different per direction."""
-    n = np.asarray(normals, dtype=float)
-    f = 0.8 + 0.2 * n[:, 2] + 0.07 * n[:, 0] + 0.035 * n[:, 1]
-    return np.clip(f, 0.5, 1.0)
+BAKED_LIGHT: dict[str, float] = {"up": 0.87, "side": 0.65, "down": 0.25}
+"""Brightness baked into unlit surfaces by the way they face: MuJoCo's mean brightness of
+floors (up), walls (side) and ceilings (down) relative to their textures, over the paper24 start
+views at 160x120 (``benchmarks/habitat_rgb_diff.py``; its lights hang below the ceiling)."""
 
 
-def colored(parts: Sequence[trimesh.Trimesh], rgba: RGBA, shade: bool = True) -> trimesh.Trimesh:
-    """Concatenate ``parts`` into one mesh with per-face colours baked into unshared vertices."""
-    mesh: trimesh.Trimesh = (
-        trimesh.util.concatenate(list(parts)) if len(parts) > 1 else parts[0].copy()  # type: ignore[assignment]
+def facing(normals: np.ndarray) -> np.ndarray:
+    """``"up"``, ``"side"`` or ``"down"`` per unit face normal (our frame, Z up)."""
+    nz = np.asarray(normals, dtype=float)[:, 2]
+    return np.where(nz > 0.5, "up", np.where(nz < -0.5, "down", "side"))
+
+
+@cache
+def pbr_material(
+    surface: Surface, unlit: bool, brightness: float = 1.0
+) -> trimesh.visual.material.PBRMaterial:
+    """The glTF material of a surface: its flat colour times ``brightness`` as the base colour
+    factor (white for textured surfaces), the texture as ``baseColorTexture``; non-metallic,
+    fully rough; blended when translucent."""
+    r, g, b, alpha = surface.rgba
+    factor = [round(min(max(c * brightness, 0.0), 255.0)) for c in (r, g, b)]
+    return trimesh.visual.material.PBRMaterial(
+        name=f"{surface.material or 'flat'}-{'unlit' if unlit else 'lit'}-{factor}-{alpha}",
+        baseColorFactor=[*factor, alpha],
+        baseColorTexture=texture_image(surface.material) if surface.material else None,
+        metallicFactor=0.0,
+        roughnessFactor=1.0,
+        alphaMode="BLEND" if alpha < 255 else "OPAQUE",
+        doubleSided=False,
     )
-    mesh.unmerge_vertices()
-    factor = shade_factor(mesh.face_normals) if shade else np.ones(len(mesh.faces))
-    rgb = np.clip(np.outer(factor, rgba[:3]), 0, 255).round().astype(np.uint8)
-    face_rgba = np.column_stack([rgb, np.full(len(rgb), rgba[3], dtype=np.uint8)])
-    vertex_rgba = np.zeros((len(mesh.vertices), 4), dtype=np.uint8)
-    vertex_rgba[mesh.faces.reshape(-1)] = np.repeat(face_rgba, 3, axis=0)
-    mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=vertex_rgba)
-    return mesh
+
+
+def face_uv(part: trimesh.Trimesh, tile_m: float | None) -> np.ndarray:
+    """UVs (``(3 F, 2)``, v up) of an unmerged primitive: one vertex triple per face.
+
+    Horizontal faces use world (x, y); vertical faces (distance along the face to the right of
+    a viewer looking at it, z). Tiling materials repeat every ``tile_m`` metres; picture
+    materials (``tile_m=None``) span each planar face of the primitive exactly once.
+    """
+    n = np.asarray(part.face_normals, dtype=float)
+    tri = np.asarray(part.vertices, dtype=float)[np.asarray(part.faces)]  # (F, 3, 3)
+    flat = np.abs(n[:, 2]) > 0.5
+    t = np.column_stack([-n[:, 1], n[:, 0]])
+    norm = np.linalg.norm(t, axis=1, keepdims=True)
+    t = np.where(norm > 1e-9, t / np.maximum(norm, 1e-9), [[1.0, 0.0]])
+    along = np.einsum("fvk,fk->fv", tri[..., :2], t)
+    u = np.where(flat[:, None], tri[..., 0], along)
+    w = np.where(flat[:, None], tri[..., 1], tri[..., 2])
+    if tile_m is not None:
+        return np.stack([u, w], axis=-1).reshape(-1, 2) / tile_m
+    offset = np.einsum("fk,fk->f", n, tri[:, 0, :])
+    keys = np.column_stack([np.round(n, 3), np.round(offset, 4)])
+    _, group = np.unique(keys, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    uv = np.empty((len(n), 3, 2))
+    for g in np.unique(group):
+        sel = group == g
+        for k, coord in enumerate((u, w)):
+            lo, hi = coord[sel].min(), coord[sel].max()
+            uv[sel, :, k] = (coord[sel] - lo) / max(hi - lo, 1e-9)
+    return uv.reshape(-1, 2)
+
+
+def surface_meshes(
+    parts: Sequence[trimesh.Trimesh], surface: Surface, shade: bool = True, unlit: bool = True
+) -> list[trimesh.Trimesh]:
+    """``parts`` with the surface's glTF material and UVs for its texture, as one mesh (lit, or
+    ``shade=False``) or one per way the faces look (up, side, down; unlit with ``shade``), each
+    with :data:`BAKED_LIGHT` baked into its material's base colour. Vertices are unshared."""
+    tile = MATERIALS[surface.material].tile_m if surface.material else None
+    verts, uvs, normals = [], [], []
+    for part in parts:
+        p = part.copy()
+        p.unmerge_vertices()
+        verts.append(np.asarray(p.vertices, dtype=float)[np.asarray(p.faces)])
+        uvs.append(face_uv(p, tile).reshape(-1, 3, 2))
+        normals.append(np.asarray(p.face_normals, dtype=float))
+    tri, uv, n = np.concatenate(verts), np.concatenate(uvs), np.concatenate(normals)
+    side = facing(n) if shade else np.full(len(n), "all")
+    out = []
+    for key in ("up", "side", "down", "all"):
+        sel = side == key
+        if not sel.any():
+            continue
+        v = tri[sel].reshape(-1, 3)
+        mesh = trimesh.Trimesh(vertices=v, faces=np.arange(len(v)).reshape(-1, 3), process=False)
+        mesh.visual = trimesh.visual.TextureVisuals(
+            uv=uv[sel].reshape(-1, 2) if surface.material else None,
+            material=pbr_material(surface, unlit, BAKED_LIGHT.get(key, 1.0)),
+        )
+        out.append(mesh)
+    return out

@@ -35,8 +35,10 @@ class HabitatConfig:
     """Habitat-specific settings (robot and camera settings come from :class:`SimConfig`).
 
     Attributes:
-        gpu_device_id: CUDA device for the EGL renderer (``-1``: CPU rendering, if the build
-            supports it).
+        gpu_device_id: CUDA device for the EGL renderer; ``-1`` selects none and lets EGL pick a
+            device (works headless without a GPU); ``None`` (the default) takes
+            :attr:`SimConfig.habitat_gpu_device_id <optisight.sim.base.SimConfig>` (``-1``
+            unless ``--habitat-gpu-device`` says otherwise).
         enable_physics: Load Bullet physics (not needed for the kinematic robot).
         cache_dir: Folder for exported scenes and navmeshes; ``None`` uses
             ``$OPTISIGHT_CACHE_DIR/habitat`` or ``~/.cache/optisight/habitat``.
@@ -44,20 +46,36 @@ class HabitatConfig:
             first simulator of the process (Habitat ends the process on EGL failures).
         probe_timeout_s: Time limit of that check in seconds.
         ceiling: Export our scenes with a ceiling; ``None`` follows the scene spec.
+        lighting: How our exported scenes are shaded: ``"unlit"`` (flat: the textures'
+            colours with baked shading) or ``"lit"`` (Phong under Habitat's default lights).
         navmesh_cell_size_m: Horizontal voxel size of the recomputed navmesh (metres).
         navmesh_max_climb_m: Highest step the navmesh climbs (metres).
         random_seed: Habitat's own random seed.
     """
 
-    gpu_device_id: int = 0
+    gpu_device_id: int | None = None
     enable_physics: bool = False
     cache_dir: str | None = None
     probe_renderer: bool = True
     probe_timeout_s: float = 120.0
     ceiling: bool | None = None
+    lighting: str = "unlit"
     navmesh_cell_size_m: float = 0.05
     navmesh_max_climb_m: float = 0.1
     random_seed: int = 0
+
+
+def resolved_gpu_device(habitat: HabitatConfig, config: SimConfig) -> int:
+    """The CUDA device index Habitat gets: :class:`HabitatConfig`'s, else :class:`SimConfig`'s.
+
+    >>> resolved_gpu_device(HabitatConfig(), SimConfig())
+    -1
+    >>> resolved_gpu_device(HabitatConfig(gpu_device_id=1), SimConfig(habitat_gpu_device_id=0))
+    1
+    """
+    if habitat.gpu_device_id is not None:
+        return int(habitat.gpu_device_id)
+    return int(config.habitat_gpu_device_id)
 
 
 def default_cache_dir() -> Path:
@@ -93,6 +111,8 @@ class SceneSource:
         instances: The label table of our exported scenes; ``None``: read Habitat's
             semantic scene.
         openings: Door-like regions (our frame) of our exported scenes.
+        lit: Render with Habitat's default lights (exported ``"lit"`` stages); external
+            scenes use their own light setup.
     """
 
     key: str
@@ -103,6 +123,7 @@ class SceneSource:
     floor_height_m: float | None
     instances: dict[int, InstanceInfo] | None
     openings: tuple[OpeningTruth, ...]
+    lit: bool = False
 
 
 def scene_source(
@@ -127,7 +148,9 @@ def scene_source(
 
     cache = Path(habitat.cache_dir) if habitat.cache_dir else default_cache_dir()
     exported = export_scene_cached(
-        scenario.scene(seed), cache, SceneMeshConfig(ceiling=habitat.ceiling)
+        scenario.scene(seed),
+        cache,
+        SceneMeshConfig(ceiling=habitat.ceiling, lighting=habitat.lighting),
     )
     nav = exported.glb.with_name(
         f"{exported.glb.stem}.r{config.robot_radius_m:.3f}-h{config.robot_height_m:.3f}"
@@ -142,6 +165,7 @@ def scene_source(
         floor_height_m=0.0,
         instances=exported.instances,
         openings=exported.openings,
+        lit=exported.lighting == "lit",
     )
 
 
@@ -175,10 +199,12 @@ def make_configuration(hs: Any, src: SceneSource, config: SimConfig, habitat: Ha
     backend.scene_id = src.scene_id
     if src.dataset_config:
         backend.scene_dataset_config_file = src.dataset_config
-    backend.gpu_device_id = habitat.gpu_device_id
+    backend.gpu_device_id = resolved_gpu_device(habitat, config)
     backend.enable_physics = habitat.enable_physics
     backend.allow_sliding = config.allow_sliding
     backend.random_seed = habitat.random_seed
+    if src.lit:
+        backend.scene_light_setup = hs.gfx.DEFAULT_LIGHTING_KEY
     sensors = [
         camera_spec(hs, SENSOR_RGB, hs.SensorType.COLOR, config),
         camera_spec(hs, SENSOR_DEPTH, hs.SensorType.DEPTH, config),

@@ -26,6 +26,8 @@ FURNITURE_KINDS = frozenset({"table", "chair", "shelf", "wardrobe", "bed", "sofa
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
 _CYL = mujoco.mjtGeom.mjGEOM_CYLINDER
 _ELL = mujoco.mjtGeom.mjGEOM_ELLIPSOID
+SHAPE_NAMES: dict[int, str] = {int(_BOX): "box", int(_CYL): "cylinder", int(_ELL): "ellipsoid"}
+"""Geom type of a part -> its shape name, for exporters that do not speak MuJoCo."""
 
 Part = tuple[str, int, tuple[float, float, float], tuple[float, ...], str]
 """``(part name, mjtGeom, local centre, MuJoCo size, colour role)``; roles: main, dark, soft."""
