@@ -301,6 +301,9 @@ _PAINTS: dict[str, tuple[float, float, float]] = {
     "paint_green": (0.6, 0.74, 0.58),
     "paint_grey": (0.66, 0.66, 0.66),
     "paint_yellow": (0.9, 0.82, 0.52),
+    "paint_terracotta": (0.78, 0.52, 0.4),
+    "paint_lavender": (0.72, 0.68, 0.82),
+    "paint_sage": (0.7, 0.76, 0.64),
 }
 
 MATERIALS: dict[str, Material] = {
@@ -318,6 +321,8 @@ MATERIALS: dict[str, Material] = {
             "door_frame", _wood((0.9, 0.88, 0.82), grain=0.08), 1.0, "white-painted wooden casing"
         ),
         Material("wood_dark", _wood((0.36, 0.22, 0.12)), 1.0, "dark walnut wood"),
+        Material("wood_light", _wood((0.78, 0.64, 0.46)), 1.0, "light birch wood"),
+        Material("wood_grey", _wood((0.55, 0.54, 0.52), grain=0.2), 1.0, "grey-washed wood"),
         Material("fabric", _fabric, 0.5, "blue woven upholstery fabric"),
         Material("painting_abstract", _painting_abstract, None, "framed abstract shapes"),
         Material("painting_landscape", _painting_landscape, None, "framed mountain landscape"),

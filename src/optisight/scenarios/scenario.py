@@ -59,6 +59,9 @@ class Scenario:
         step_budget: Actions before the episode is truncated.
         success_margin_m: How far past the exit threshold the robot must stand.
         description: What this scenario tests.
+        start_from_scene: Take the start pose from the scene's ``start`` field (drawn per seed
+            by a procedural generator) instead of perturbing ``start``; ``start`` is then only
+            a placeholder.
     """
 
     id: str
@@ -74,6 +77,7 @@ class Scenario:
     step_budget: int = 500
     success_margin_m: float = 0.5
     description: str = ""
+    start_from_scene: bool = False
 
     external = None
     """Always ``None`` here: an external Habitat scenario
@@ -99,6 +103,14 @@ class Scenario:
         from optisight.scenarios.footprint import clearance_m
 
         spec = self.scene(seed)
+        if self.start_from_scene:
+            if spec.start is None:
+                raise SceneSpecError(
+                    f"scenario {self.id!r} takes its start from the scene, but scene "
+                    f"{spec.name!r} has no 'start' field: give the scene a start pose"
+                )
+            x, y = spec.start.position
+            return Pose(float(x), float(y), _wrap(math.radians(spec.start.yaw_deg)))
         rng = episode_rng(self.id, seed, "start-pose")
         for _ in range(64):
             r = self.start_jitter_m * math.sqrt(rng.uniform())

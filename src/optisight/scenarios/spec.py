@@ -33,7 +33,8 @@ Vec3 = tuple[float, float, float]
 RGB = tuple[float, float, float]
 
 ObjectKind = Literal[
-    "box", "cylinder", "table", "chair", "shelf", "wardrobe", "plant", "bed", "sofa"
+    "box", "cylinder", "table", "chair", "shelf", "wardrobe", "plant", "bed", "sofa",
+    "desk", "nightstand", "counter", "tv_stand", "coffee_table", "bin", "bag",
 ]
 OpeningKind = Literal["doorway", "window", "closet_door"]
 DecorKind = Literal["painting", "door_painting", "mirror"]
@@ -268,6 +269,18 @@ class LightSpec(_Spec):
     cast_shadow: bool = False
 
 
+class StartSpec(_Spec):
+    """A start pose drawn with the scene (procedural homes draw one per seed).
+
+    Attributes:
+        position: Robot centre ``(x, y)`` in world metres.
+        yaw_deg: Heading in degrees (0 = +X, counter-clockwise).
+    """
+
+    position: Vec2
+    yaw_deg: float = 0.0
+
+
 class SceneSpec(_Spec):
     """A whole indoor scene.
 
@@ -282,6 +295,8 @@ class SceneSpec(_Spec):
         lights: Lights (a default ceiling light per room is added when empty).
         wall_material: Default texture of walls.
         ceiling: Whether to close the scene with a ceiling.
+        start: Optional start pose drawn with the scene (used by scenarios with
+            ``start_from_scene``); ``None`` for scenes whose scenario holds the start.
     """
 
     schema_version: Literal[1] = 1
@@ -293,6 +308,7 @@ class SceneSpec(_Spec):
     glass: list[GlassSpec] = Field(default_factory=list)
     lights: list[LightSpec] = Field(default_factory=list)
     ceiling: bool = True
+    start: StartSpec | None = None
 
     @model_validator(mode="after")
     def _references(self) -> SceneSpec:

@@ -27,6 +27,7 @@ from optisight.scenarios.generators import (
     build_scene,
     rect_polygon,
 )
+from optisight.scenarios.homes.suite import HOUSE_SUITES
 from optisight.scenarios.paper24 import paper24
 from optisight.scenarios.scenario import Category, Scenario
 from optisight.scenarios.spec import SceneSpec
@@ -90,7 +91,9 @@ def smoke() -> list[Scenario]:
     ]
 
 
-SUITES: dict[str, Callable[[], list[Scenario]]] = {"paper24": paper24, "smoke": smoke}
+SUITES: dict[str, Callable[[], list[Scenario]]] = {
+    "paper24": paper24, "smoke": smoke, **HOUSE_SUITES
+}
 """Suite name -> factory of its scenarios (in a fixed order)."""
 
 _CACHE: dict[str, tuple[Scenario, ...]] = {}

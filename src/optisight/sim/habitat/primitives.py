@@ -170,11 +170,11 @@ def object_parts(obj: ObjectSpec) -> list[trimesh.Trimesh]:
     sx, sy, sz = obj.size
     parts: list[trimesh.Trimesh] = []
     kind = obj.kind
-    if kind in ("box", "wardrobe"):
+    if kind in ("box", "wardrobe", "desk", "nightstand", "counter", "tv_stand", "bin", "bag"):
         parts.append(box((0, 0, sz / 2), (sx, sy, sz)))
     elif kind == "cylinder":
         parts.append(cylinder((0, 0), (sx, sy), 0.0, sz))
-    elif kind == "table":
+    elif kind in ("table", "coffee_table"):
         top = min(0.04, 0.1 * sz)
         leg = min(0.06, 0.12 * min(sx, sy))
         parts.append(box((0, 0, sz - top / 2), (sx, sy, top)))

@@ -20,7 +20,12 @@ from optisight.scenarios.spec import ObjectSpec
 from optisight.sim.mujoco.builder import SceneBuilder, yaw_matrix
 from optisight.types import SemanticClass
 
-FURNITURE_KINDS = frozenset({"table", "chair", "shelf", "wardrobe", "bed", "sofa"})
+FURNITURE_KINDS = frozenset(
+    {
+        "table", "chair", "shelf", "wardrobe", "bed", "sofa",
+        "desk", "nightstand", "counter", "tv_stand", "coffee_table",
+    }
+)
 """Object kinds labelled :attr:`SemanticClass.FURNITURE` (the rest are obstacles)."""
 
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
@@ -159,6 +164,84 @@ def _solid_box(sx: float, sy: float, sz: float) -> list[Part]:
     return [_box("body", (-sx / 2, -sy / 2, 0), (sx / 2, sy / 2, sz))]
 
 
+def _desk(sx: float, sy: float, sz: float) -> list[Part]:
+    """A desk facing +X: top, a drawer pedestal at +Y, a modesty panel at -X, two legs at -Y."""
+    hx, hy, top = sx / 2, sy / 2, min(0.035, sz / 4)
+    ped = min(0.4, sy / 3)
+    z1 = sz - top
+    return [
+        _box("top", (-hx, -hy, z1), (hx, hy, sz)),
+        _box("pedestal", (-hx + 0.02, hy - ped, 0), (hx - 0.02, hy - 0.01, z1), "dark"),
+        _box("panel", (-hx + 0.02, -hy + 0.03, 0.25), (-hx + 0.04, hy - ped, z1)),
+        ("leg", _CYL, (hx - 0.05, -hy + 0.05, z1 / 2), (0.025, z1 / 2), "dark"),
+        ("leg", _CYL, (-hx + 0.05, -hy + 0.05, z1 / 2), (0.025, z1 / 2), "dark"),
+    ]
+
+
+def _cabinet(sx: float, sy: float, sz: float, drawers: int) -> list[Part]:
+    """A closed cabinet facing +X (nightstand, TV stand, counter): body, top, drawer fronts."""
+    hx, hy = sx / 2, sy / 2
+    top = min(0.04, sz / 8)
+    parts = [
+        _box("body", (-hx, -hy, 0.04), (hx - 0.015, hy, sz - top)),
+        _box("plinth", (-hx + 0.02, -hy + 0.02, 0), (hx - 0.05, hy - 0.02, 0.04), "dark"),
+        _box("top", (-hx, -hy, sz - top), (hx, hy, sz), "dark"),
+    ]
+    h = (sz - top - 0.06) / drawers
+    for i in range(drawers):
+        z0 = 0.05 + i * h
+        parts.append(_box("front", (hx - 0.015, -hy + 0.02, z0), (hx, hy - 0.02, z0 + h - 0.02),
+                          "soft"))
+    return parts
+
+
+def _nightstand(sx: float, sy: float, sz: float) -> list[Part]:
+    return _cabinet(sx, sy, sz, 2)
+
+
+def _counter(sx: float, sy: float, sz: float) -> list[Part]:
+    return _cabinet(sx, sy, sz, 1)
+
+
+def _tv_stand(sx: float, sy: float, sz: float) -> list[Part]:
+    """A low cabinet (0.5 m) facing +X with a flat TV standing on it up to ``sz``."""
+    base = min(0.5, sz * 0.45)
+    parts = _cabinet(sx, sy, base, 1)
+    tv_w = min(sy * 0.9, 1.4)
+    parts.append(_box("tv_foot", (-0.1, -0.15, base), (0.05, 0.15, base + 0.05), "dark"))
+    parts.append(_box("tv", (-0.05, -tv_w / 2, base + 0.05), (0.0, tv_w / 2, sz), "dark"))
+    return parts
+
+
+def _coffee_table(sx: float, sy: float, sz: float) -> list[Part]:
+    hx, hy = sx / 2, sy / 2
+    return [
+        _box("top", (-hx, -hy, sz - 0.05), (hx, hy, sz)),
+        _box("shelf", (-hx + 0.05, -hy + 0.05, 0.08), (hx - 0.05, hy - 0.05, 0.11), "dark"),
+        *_legs(hx, hy, sz - 0.05, 0.025, 0.02),
+    ]
+
+
+def _bin(sx: float, sy: float, sz: float) -> list[Part]:
+    """A square waste bin with a darker rim."""
+    hx, hy = sx / 2, sy / 2
+    return [
+        _box("body", (-hx + 0.01, -hy + 0.01, 0), (hx - 0.01, hy - 0.01, sz - 0.03)),
+        _box("rim", (-hx, -hy, sz - 0.03), (hx, hy, sz), "dark"),
+    ]
+
+
+def _bag(sx: float, sy: float, sz: float) -> list[Part]:
+    """A soft bag: a rounded body (ellipsoid) on a flat bottom, with a handle strap."""
+    hx, hy = sx / 2, sy / 2
+    body_h = sz * 0.8
+    return [
+        _box("bottom", (-hx, -hy, 0), (hx, hy, 0.03), "dark"),
+        ("body", _ELL, (0.0, 0.0, body_h / 2 + 0.01), (hx, hy, body_h / 2), "soft"),
+        _box("strap", (-0.02, -hy * 0.5, body_h), (0.02, hy * 0.5, sz), "dark"),
+    ]
+
+
 _BUILDERS: dict[str, Callable[[float, float, float], list[Part]]] = {
     "box": _solid_box,
     "cylinder": _cylinder,
@@ -169,6 +252,13 @@ _BUILDERS: dict[str, Callable[[float, float, float], list[Part]]] = {
     "plant": _plant,
     "bed": _bed,
     "sofa": _sofa,
+    "desk": _desk,
+    "nightstand": _nightstand,
+    "counter": _counter,
+    "tv_stand": _tv_stand,
+    "coffee_table": _coffee_table,
+    "bin": _bin,
+    "bag": _bag,
 }
 
 
