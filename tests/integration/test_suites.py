@@ -32,7 +32,7 @@ def test_paper24_has_four_unique_versioned_scenarios_per_category() -> None:
         assert "\n" not in s.title and len(s.title) <= 80
         assert len(s.description) > 40
         assert s.seeds == tuple(range(10))
-    assert len(set(all_scenarios())) == 24 + len(get_suite("smoke"))
+    assert len(set(all_scenarios())) == sum(len(get_suite(name)) for name in SUITES)
 
 
 def test_suite_specs_stay_in_the_designed_ranges() -> None:
@@ -92,7 +92,7 @@ def test_unknown_names_list_the_valid_ones() -> None:
         get_suite("paper25")
     with pytest.raises(ConfigError, match="exit-single-obstacle-01-v1"):
         get_scenario("exit-single-obstacle-01-v2")
-    assert set(SUITES) == {"paper24", "smoke"}
+    assert set(SUITES) == {"paper24", "smoke", "house24", "house-smoke"}
 
 
 def test_cli_list_json(capsys: pytest.CaptureFixture[str]) -> None:
