@@ -143,5 +143,5 @@ def test_impossible_recipe_fails_with_a_clear_message() -> None:
     tight = RECIPES["semantic-disambiguation-01"].model_copy(
         update={"room_width_m": (2.6, 2.6), "room_depth_m": (2.6, 2.6), "objects": (15, 15)}
     )
-    with pytest.raises(SceneSpecError, match="no valid home in 5 draws.*relax the recipe"):
+    with pytest.raises(SceneSpecError, match=r"no valid home in 5 draws.*relax the recipe"):
         generate_home(tight, np.random.default_rng(0), max_attempts=5)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from optisight.scenarios.footprint import segment_shape
 from optisight.scenarios.homes.placement import Placed, Rect
 from optisight.scenarios.homes.recipe import HomeRecipe
 from optisight.scenarios.homes.views import in_fov, line_of_sight
-from optisight.scenarios.footprint import segment_shape
 
 
 def _recipe(**kw: object) -> HomeRecipe:
