@@ -54,6 +54,13 @@ def generate_home(
     Raises:
         SceneSpecError: No draw passed validation; the message lists the commonest failures.
     """
+    return draw_home(recipe, rng, max_attempts)[0]
+
+
+def draw_home(
+    recipe: HomeRecipe, rng: np.random.Generator, max_attempts: int = MAX_ATTEMPTS
+) -> tuple[SceneSpec, int]:
+    """Like :func:`generate_home`, also returning how many draws it took (1 = no redraw)."""
     failures: collections.Counter[str] = collections.Counter()
     for attempt in range(max_attempts):
         try:
@@ -64,7 +71,7 @@ def generate_home(
         problems = check_home(spec, recipe)
         if not problems:
             log.debug("recipe %s: valid home after %d draws", recipe.name, attempt + 1)
-            return spec
+            return spec, attempt + 1
         failures[problems[0]] += 1
     common = "; ".join(f"{n} x {why}" for why, n in failures.most_common(3))
     raise SceneSpecError(
