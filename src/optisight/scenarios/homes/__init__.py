@@ -1,7 +1,8 @@
 """Procedural multi-room homes: a recipe per scenario, a new validated instance per seed.
 
 * :mod:`~optisight.scenarios.homes.recipe` — :class:`HomeRecipe`, the scenario-file data;
-* :mod:`~optisight.scenarios.homes.layout` — start room, way out, hallway, dead ends;
+* :mod:`~optisight.scenarios.homes.layout` — the floor-plan data and its edge geometry;
+* :mod:`~optisight.scenarios.homes.doors` — drawing the way out, hallway and dead ends;
 * :mod:`~optisight.scenarios.homes.furnish` — furniture by room type, floor clutter;
 * :mod:`~optisight.scenarios.homes.distractors` — paintings of doors, mirrors, glass, obstacles;
 * :mod:`~optisight.scenarios.homes.validate` — the checks every instance passes;

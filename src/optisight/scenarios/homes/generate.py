@@ -22,8 +22,9 @@ from optisight.scenarios.homes.distractors import (
     place_obstacles,
     windows,
 )
+from optisight.scenarios.homes.doors import draw_layout
 from optisight.scenarios.homes.furnish import Furnisher, furnish, furnish_attached
-from optisight.scenarios.homes.layout import Layout, LayoutError, draw_layout, start_room
+from optisight.scenarios.homes.layout import Layout, LayoutError, start_room
 from optisight.scenarios.homes.reach import FreeSpace
 from optisight.scenarios.homes.recipe import HomeRecipe
 from optisight.scenarios.homes.validate import HFOV_DEG, ROBOT_RADIUS_M, check_home
