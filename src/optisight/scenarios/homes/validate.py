@@ -29,7 +29,9 @@ from optisight.scenarios.homes.views import (
 from optisight.scenarios.spec import SceneSpec
 
 ROBOT_RADIUS_M = 0.18
+"""The robot footprint radius (``SimConfig.robot_radius_m``; a test keeps them equal)."""
 HFOV_DEG = 79.0
+"""The head camera's horizontal field of view (``SimConfig.hfov_deg``; a test keeps them equal)."""
 WALL_CLOSE_M = 0.3
 """A "wall at 0.3 m": the robot centre this far from the wall face it looks at (+2 cm)."""
 GRAZING_MAX_DEG = 20.0
