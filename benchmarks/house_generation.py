@@ -4,7 +4,8 @@
 
 Draws every seed of every scenario of the suite (``Scenario.scene``: layout, furniture,
 distractors, start pose, validation, redraws) and prints one JSON object: per scenario the
-mean / max wall-clock seconds per instance and the mean number of draws it took, and overall
+mean / max wall-clock seconds per instance and the mean number of draws it took (1 = no
+redraw; layouts that did not fit count as draws), and overall
 figures. Run it on an idle machine; the numbers scale with CPU load.
 """
 
@@ -42,7 +43,7 @@ def main() -> None:
         ts, ds = zip(*(_draws(r, s, sid) for s in range(args.seeds)), strict=True)
         all_t.extend(ts)
         rows.append({"scenario": sid, "mean_s": round(statistics.mean(ts), 3),
-                     "max_s": round(max(ts), 3), "mean_validated_draws": statistics.mean(ds)})
+                     "max_s": round(max(ts), 3), "mean_draws": statistics.mean(ds)})
     print(json.dumps({
         "benchmark": "house_generation",
         "suite": args.suite,
