@@ -165,7 +165,7 @@ def place_obstacles(
             c = start + u * length * rng.uniform(0.4, 0.6) + perp * rng.uniform(-0.12, 0.12)
             item = OBSTACLES[int(rng.integers(len(OBSTACLES)))]
             placed += _obstacle_at(f, item, c, float(rng.uniform(-math.pi, math.pi)),
-                                   width_m=float(rng.uniform(0.55, 0.9)))
+                                   width_m=_width(item, rng))
             if placed == 1:
                 return 1
         elif layout == "staggered":
@@ -176,9 +176,9 @@ def place_obstacles(
             c2 = start + u * length * 0.68 - perp * side * rng.uniform(0.0, 0.15)
             n0 = len(f.objects)
             ok = _obstacle_at(f, BOX, c1, yaw_line, width_m=float(rng.uniform(0.6, 0.9)))
-            if ok and _obstacle_at(f, OBSTACLES[int(rng.integers(len(OBSTACLES)))], c2,
-                                   float(rng.uniform(-math.pi, math.pi)),
-                                   width_m=float(rng.uniform(0.6, 0.9))):
+            second = OBSTACLES[int(rng.integers(len(OBSTACLES)))]
+            if ok and _obstacle_at(f, second, c2, float(rng.uniform(-math.pi, math.pi)),
+                                   width_m=_width(second, rng)):
                 return 2
             _rollback(f, n0)
         else:  # gap: two obstacles side by side, the line through their gap
@@ -187,7 +187,7 @@ def place_obstacles(
             n0 = len(f.objects)
             ok = True
             for sign in (1.0, -1.0):
-                item = (BOX, TABLE, CHAIR)[int(rng.integers(3))]
+                item = (BOX, TABLE)[int(rng.integers(2))]
                 width = float(rng.uniform(0.6, 1.0))
                 c = p + perp * sign * (gap / 2 + width / 2)
                 ok = ok and _gap_piece(f, item, c, yaw_line, width)
@@ -195,6 +195,11 @@ def place_obstacles(
                 return 2
             _rollback(f, n0)
     return placed
+
+
+def _width(item: Item, rng: np.random.Generator) -> float | None:
+    """A blocking width for boxes and tables (0.55-0.9 m); other items keep their own size."""
+    return float(rng.uniform(0.55, 0.9)) if item in (BOX, TABLE) else None
 
 
 def _gap_piece(f: Furnisher, item: Item, c: np.ndarray, yaw_line: float, width_m: float) -> bool:
