@@ -3,6 +3,8 @@
 * ``paper24`` — 24 scenarios, 4 in each :class:`~optisight.scenarios.scenario.Category`
   (see :mod:`optisight.scenarios.paper24`).
 * ``smoke`` — 3 small, fast scenarios for tests and quick checks.
+* ``house24`` / ``house-smoke`` — procedural multi-room homes, a new instance per seed
+  (see :mod:`optisight.scenarios.homes`).
 
 >>> [s.id for s in get_suite("smoke")]
 ['smoke-single-obstacle-v1', 'smoke-turn-around-v1', 'smoke-closet-door-v1']
