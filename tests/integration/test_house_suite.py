@@ -29,8 +29,9 @@ RECIPE = {f"house-{r.name}-v1": r for r in HOUSE24_RECIPES + HOUSE_SMOKE_RECIPES
 def test_validator_thresholds_are_the_robot_and_camera_of_the_simulator() -> None:
     from optisight.scenarios.homes import validate
 
-    assert validate.ROBOT_RADIUS_M == SimConfig().robot_radius_m
-    assert validate.HFOV_DEG == SimConfig().hfov_deg
+    config = SimConfig()
+    assert (validate.ROBOT_RADIUS_M, validate.HFOV_DEG) == (config.robot_radius_m,
+                                                            config.hfov_deg)
 
 
 def test_house24_and_smoke_have_versioned_ids_and_cover_every_category() -> None:
