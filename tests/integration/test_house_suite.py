@@ -30,8 +30,8 @@ def test_validator_thresholds_are_the_robot_and_camera_of_the_simulator() -> Non
     from optisight.scenarios.homes import validate
 
     config = SimConfig()
-    assert (validate.ROBOT_RADIUS_M, validate.HFOV_DEG) == (config.robot_radius_m,
-                                                            config.hfov_deg)
+    assert config.robot_radius_m == pytest.approx(validate.ROBOT_RADIUS_M)
+    assert config.hfov_deg == pytest.approx(validate.HFOV_DEG)
 
 
 def test_house24_and_smoke_have_versioned_ids_and_cover_every_category() -> None:
