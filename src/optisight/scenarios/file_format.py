@@ -44,6 +44,7 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from optisight.scenarios.generators import RoomPlan
+from optisight.scenarios.homes.recipe import HomeRecipe
 from optisight.scenarios.spec import SceneSpec, polygon_area
 from optisight.types import Pose
 
@@ -150,6 +151,14 @@ class PlanScene(_Model):
     plan: RoomPlan
 
 
+class HomeScene(_Model):
+    """A procedural home: a new instance of ``recipe`` per seed, validated, with its own start
+    (:func:`optisight.scenarios.homes.generate_home`)."""
+
+    kind: Literal["home"] = "home"
+    recipe: HomeRecipe
+
+
 class HabitatScene(_Model):
     """A reference to an external Habitat scene.
 
@@ -169,8 +178,10 @@ class HabitatScene(_Model):
     floor_height_m: float | None = None
 
 
-SceneSource = Annotated[InlineScene | PlanScene | HabitatScene, Field(discriminator="kind")]
-SceneSourceValue = InlineScene | PlanScene | HabitatScene
+SceneSource = Annotated[
+    InlineScene | PlanScene | HomeScene | HabitatScene, Field(discriminator="kind")
+]
+SceneSourceValue = InlineScene | PlanScene | HomeScene | HabitatScene
 SuccessValue = ExitMarginSuccess | RegionSuccess
 
 
@@ -187,6 +198,7 @@ class ScenarioFile(_Model):
     start_jitter_m: float | None = Field(default=None, ge=0.0)
     start_jitter_deg: float | None = Field(default=None, ge=0.0, le=180.0)
     start_tilt_deg: float = Field(default=0.0, ge=-90.0, le=90.0)
+    start_from_scene: bool = False
     step_budget: int = Field(default=500, gt=0)
     seeds: tuple[int, ...] = Field(default=tuple(range(10)), min_length=1)
     success: SuccessSpec = ExitMarginSuccess()

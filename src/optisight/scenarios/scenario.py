@@ -28,6 +28,7 @@ from optisight.scenarios.file_format import (
     Category,
     ExitMarginSuccess,
     HabitatScene,
+    HomeScene,
     InlineScene,
     PlanScene,
     RegionSuccess,
@@ -37,6 +38,7 @@ from optisight.scenarios.file_format import (
     SuccessValue,
 )
 from optisight.scenarios.generators import RoomPlan, build_scene
+from optisight.scenarios.homes.recipe import HomeRecipe
 from optisight.scenarios.spec import SceneSpec, point_in_polygon
 from optisight.types import Pose
 
@@ -79,6 +81,9 @@ class Scenario:
         success: The success definition (exit margin or region).
         description: What this scenario tests.
         source: The file it was read from, if any (not part of its identity).
+        start_from_scene: Take the start pose from the scene's ``start`` field (drawn per seed
+            by a procedural generator) instead of perturbing ``start``; ``start`` is then only
+            a placeholder.
     """
 
     id: str
@@ -95,6 +100,7 @@ class Scenario:
     success: SuccessValue = _DEFAULT_SUCCESS
     description: str = ""
     source: Path | None = field(default=None, compare=False)
+    start_from_scene: bool = False
 
     def __post_init__(self) -> None:
         if not SCENARIO_ID_RE.match(self.id):
@@ -135,6 +141,8 @@ class Scenario:
             return src.spec
         if isinstance(src, PlanScene):
             return _plan_scene_cached(src.plan, self.id, int(seed))
+        if isinstance(src, HomeScene):
+            return _home_scene_cached(src.recipe, self.id, int(seed))
         raise SceneSpecError(
             f"scenario {self.id!r} is an external Habitat scene ({src.scene}) and has "
             "no SceneSpec: run it with --sim habitat, and use the navmesh oracle for metrics"
@@ -152,6 +160,14 @@ class Scenario:
         if self.external is not None:
             return self.start
         spec = self.scene(seed)
+        if self.start_from_scene:
+            if spec.start is None:
+                raise SceneSpecError(
+                    f"scenario {self.id!r} takes its start from the scene, but scene "
+                    f"{spec.name!r} has no 'start' field: give the scene a start pose"
+                )
+            x, y = spec.start.position
+            return Pose(float(x), float(y), float(wrap_angle(math.radians(spec.start.yaw_deg))))
         rng = episode_rng(self.id, seed, "start-pose")
         for _ in range(64):
             r = self.start_jitter_m * math.sqrt(rng.uniform())
@@ -197,6 +213,7 @@ class Scenario:
             start_jitter_m=self.start_jitter_m,
             start_jitter_deg=self.start_jitter_deg,
             start_tilt_deg=self.start_tilt_deg,
+            start_from_scene=self.start_from_scene,
             step_budget=self.step_budget,
             seeds=self.seeds,
             success=self.success,
@@ -217,6 +234,7 @@ def scenario_from_file(data: ScenarioFile, source: Path | None = None) -> Scenar
         start_jitter_m=default_m if data.start_jitter_m is None else data.start_jitter_m,
         start_jitter_deg=default_deg if data.start_jitter_deg is None else data.start_jitter_deg,
         start_tilt_deg=data.start_tilt_deg,
+        start_from_scene=data.start_from_scene,
         instruction=data.instruction,
         seeds=tuple(data.seeds),
         step_budget=data.step_budget,
@@ -252,3 +270,10 @@ def _plan_scene_cached(plan: RoomPlan, scenario_id: str, seed: int) -> SceneSpec
             f"scenario {scenario_id!r}: plan {plan.name!r} does not make a valid scene "
             f"(seed {seed}): {detail}"
         ) from None
+
+
+@lru_cache(maxsize=256)
+def _home_scene_cached(recipe: HomeRecipe, scenario_id: str, seed: int) -> SceneSpec:
+    from optisight.scenarios.homes.generate import generate_home
+
+    return generate_home(recipe, episode_rng(scenario_id, seed, "scene"))

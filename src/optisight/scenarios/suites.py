@@ -3,6 +3,8 @@
 * ``paper24`` — 24 scenarios, 4 in each :class:`~optisight.scenarios.scenario.Category`
   (see :mod:`optisight.scenarios.paper24`).
 * ``smoke`` — 3 small, fast scenarios for tests and quick checks.
+* ``house24`` / ``house-smoke`` — procedural multi-room homes, a new instance per seed
+  (see :mod:`optisight.scenarios.homes`).
 
 >>> [s.id for s in get_suite("smoke")]
 ['smoke-single-obstacle-v1', 'smoke-turn-around-v1', 'smoke-closet-door-v1']
@@ -24,6 +26,7 @@ from optisight.scenarios.generators import (
     WallFeature,
     rect_polygon,
 )
+from optisight.scenarios.homes.suite import HOUSE_SUITES
 from optisight.scenarios.paper24 import paper24
 from optisight.scenarios.scenario import Category, Scenario, plan_scenario
 from optisight.types import Pose
@@ -76,7 +79,9 @@ def smoke() -> list[Scenario]:
     ]
 
 
-SUITES: dict[str, Callable[[], list[Scenario]]] = {"paper24": paper24, "smoke": smoke}
+SUITES: dict[str, Callable[[], list[Scenario]]] = {
+    "paper24": paper24, "smoke": smoke, **HOUSE_SUITES
+}
 """Suite name -> factory of its scenarios (in a fixed order)."""
 
 _CACHE: dict[str, tuple[Scenario, ...]] = {}

@@ -38,10 +38,20 @@ def _sha(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+ADDED_SINCE_CAPTURE = {"start"}
+"""SceneSpec fields added after the capture; the built-in scenes leave them unset."""
+
+
+def _scene_json(s: Scenario, seed: int) -> str:
+    spec = s.scene(seed)
+    assert all(getattr(spec, name) is None for name in ADDED_SINCE_CAPTURE)
+    return spec.model_dump_json(exclude=ADDED_SINCE_CAPTURE)
+
+
 def _fingerprint(s: Scenario, seed: int) -> dict[str, Any]:
     p = s.start_pose(seed)
     return {
-        "scene_sha256": _sha(s.scene(seed).model_dump_json()),
+        "scene_sha256": _sha(_scene_json(s, seed)),
         "start_pose": [repr(p.x_m), repr(p.y_m), repr(p.yaw_rad)],
         "summary_sha256": _sha(json.dumps(s.summary(), sort_keys=True)),
     }
@@ -54,7 +64,7 @@ def test_every_built_in_scene_and_start_is_bit_identical_to_before() -> None:
     assert got == golden["scenes"]
     for key, scene in golden["full_scenes"].items():
         sid, seed = key.split("/")
-        assert json.loads(get_scenario(sid).scene(int(seed)).model_dump_json()) == scene
+        assert json.loads(_scene_json(get_scenario(sid), int(seed))) == scene
 
 
 @pytest.mark.parametrize("fmt", ["json", "yaml"])
@@ -253,3 +263,11 @@ def test_file_data_and_values_convert_both_ways() -> None:
     assert isinstance(data, ScenarioFile) and isinstance(data.scene, PlanScene)
     assert data.start_tilt_deg == -40.0 and data.start.yaw_deg == 80.0
     assert scenario_from_file(ScenarioFile.model_validate_json(data.model_dump_json())) == s
+
+
+def test_home_scenarios_are_files_too(tmp_path: Path) -> None:
+    home = get_suite("house-smoke")[0]
+    back = load_scenario_file(dump_scenario(home, tmp_path / "home.json"))
+    assert back == home and back.start_from_scene
+    assert back.scene(3) == home.scene(3) and back.start_pose(3) == home.start_pose(3)
+    assert back.scene(3) != back.scene(4)  # a new instance per seed
