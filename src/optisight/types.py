@@ -214,11 +214,16 @@ class GroundTruth:
         instances: The label table, keyed by instance id.
         openings: Door-like regions in 3D (doorways, windows, closet doors, door paintings,
             mirrors).
+        true_pose: The robot's true pose (``Observation.pose`` is the odometry estimate), or
+            ``None`` if the simulator did not say.
+        T_world_camera_true: ``(4, 4)`` true camera-to-world transform, or ``None``.
     """
 
     instance_ids: np.ndarray
     instances: dict[int, InstanceInfo]
     openings: tuple[OpeningTruth, ...] = ()
+    true_pose: Pose | None = None
+    T_world_camera_true: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -227,10 +232,13 @@ class Observation:
 
     Attributes:
         rgb: ``(H, W, 3) uint8`` colour image.
-        depth_m: ``(H, W) float32`` z-depth in metres; ``inf`` where nothing was hit.
+        depth_m: ``(H, W) float32`` z-depth in metres; ``inf`` where nothing was hit, ``0`` (or
+            ``nan``) where a modelled sensor gave no valid reading (unknown, not free).
         intrinsics: The camera intrinsics.
-        T_world_camera: ``(4, 4)`` camera-to-world transform (OpenCV camera axes).
-        pose: The robot's planar pose (odometry; exact in simulation).
+        T_world_camera: ``(4, 4)`` camera-to-world transform (OpenCV camera axes) of the
+            odometry pose ``pose``.
+        pose: The robot's planar pose as its odometry estimates it (exact with the ``ideal``
+            sensor profile; dead-reckoned from noisy motion with ``realistic``).
         camera_tilt_rad: The current camera pitch (negative looks down).
         camera_height_m: Height of the optical centre above the floor at zero tilt.
         time_s: Simulated time since reset in seconds.

@@ -50,6 +50,9 @@ def add_agent_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--width", type=int, default=None, help="image width in pixels (default 320)")
     g.add_argument("--height", type=int, default=None,
                    help="image height in pixels (default 240)")
+    g.add_argument("--sensors", choices=("ideal", "realistic"), default=None,
+                   help="sensor profile: ideal (default, exact) or realistic (noisy RGB-D, "
+                        "glass/mirror depth, noisy motion and odometry)")
     g.add_argument("--max-actions", type=int, default=None,
                    help="action budget per episode (default: the agent config's)")
 
@@ -108,6 +111,8 @@ def run_config_from_args(args: argparse.Namespace, base: RunConfig | None = None
     if args.width or args.height:
         sim_cfg = replace(sim_cfg, width=args.width or sim_cfg.width,
                           height=args.height or sim_cfg.height)
+    if getattr(args, "sensors", None):
+        sim_cfg = replace(sim_cfg, sensors=args.sensors)
     changes["sim_config"] = sim_cfg
     agent_cfg = cfg.agent_config
     if args.max_actions is not None:

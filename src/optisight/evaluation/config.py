@@ -12,6 +12,7 @@ from typing import Any
 from optisight.agent.config import AgentConfig
 from optisight.errors import ConfigError
 from optisight.sim.base import SimConfig
+from optisight.sim.sensors.config import SensorConfig
 
 DEFAULT_GROUNDER = "depth-geometry"
 """The weight-free default grounder (real perception, no ground truth)."""
@@ -61,6 +62,8 @@ class RunConfig:
         """A JSON-ready dict (``video`` excluded from the identity: it changes no result)."""
         d = asdict(self)
         d["agent_config"] = self.agent_config.to_dict()
+        if self.sim_config.sensors == SensorConfig():
+            d["sim_config"].pop("sensors")  # ideal: records and hashes as before sensor models
         return d
 
     def identity(self) -> dict[str, Any]:

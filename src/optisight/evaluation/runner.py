@@ -26,7 +26,7 @@ from optisight.evaluation.records import EpisodeRecord, config_hash
 from optisight.evaluation.trace import TraceWriter
 from optisight.scenarios.scenario import Scenario
 from optisight.sim.base import Simulator
-from optisight.types import Observation, StepResult
+from optisight.types import Observation, Pose, StepResult
 
 log = logging.getLogger(__name__)
 
@@ -120,7 +120,7 @@ def run_episode(
                 "seed": seed,
                 "config_hash": chash,
                 "instruction": scenario.instruction,
-                "start_pose": [obs.pose.x_m, obs.pose.y_m, obs.pose.yaw_rad],
+                "start_pose": _pose_list(sim.pose),  # true pose: the metrics read it
                 "agent": cfg.agent,
                 "grounder": cfg.grounder,
                 "reasoner": cfg.reasoner,
@@ -235,21 +235,22 @@ def _loop(
         prev = sim.pose
         result = sim.step(decision.action)
         steps += 1
-        pose = result.observation.pose
-        trace(
-            {
-                "type": "step",
-                "step": steps,
-                "state": decision.state.value,
-                "action": decision.action.to_dict(),
-                "pose": [pose.x_m, pose.y_m, pose.yaw_rad],
-                "prev_pose": [prev.x_m, prev.y_m, prev.yaw_rad],
-                "collided": result.collided,
-                "t_sim_s": result.observation.time_s,
-                "dt_sim_s": result.observation.time_s - obs.time_s,
-                "tilt_rad": result.observation.camera_tilt_rad,
-            }
-        )
+        pose = sim.pose  # the TRUE pose, for metrics and plots; the agent saw the estimate
+        event: dict[str, Any] = {
+            "type": "step",
+            "step": steps,
+            "state": decision.state.value,
+            "action": decision.action.to_dict(),
+            "pose": [pose.x_m, pose.y_m, pose.yaw_rad],
+            "prev_pose": [prev.x_m, prev.y_m, prev.yaw_rad],
+            "collided": result.collided,
+            "t_sim_s": result.observation.time_s,
+            "dt_sim_s": result.observation.time_s - obs.time_s,
+            "tilt_rad": result.observation.camera_tilt_rad,
+        }
+        if result.observation.pose != pose:  # noisy odometry: record what the agent believed
+            event["pose_estimate"] = _pose_list(result.observation.pose)
+        trace(event)
         if hooks.on_step is not None:
             overlay = getattr(policy, "overlay", None)
             hooks.on_step(obs, decision, result, overlay() if callable(overlay) else {})
@@ -259,6 +260,10 @@ def _loop(
         if result.truncated:
             return "truncated"
     return "truncated"
+
+
+def _pose_list(pose: Pose) -> list[float]:
+    return [pose.x_m, pose.y_m, pose.yaw_rad]
 
 
 def _with_artefacts(record: EpisodeRecord, artefacts: dict[str, str]) -> EpisodeRecord:

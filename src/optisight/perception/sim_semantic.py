@@ -109,10 +109,14 @@ def opening_visibility(
     """
     k = observation.intrinsics
     us, vs = pixel_grid(k)
-    origin, dirs = world_rays(k, observation.T_world_camera, us, vs)
+    gt = observation.ground_truth
+    T = observation.T_world_camera
+    if gt is not None and gt.T_world_camera_true is not None:
+        T = gt.T_world_camera_true  # the quads are true geometry: project with the true camera
+    origin, dirs = world_rays(k, T, us, vs)
     inside, t = quad_ray_hits(opening.corners_world, origin, dirs)
     depth = observation.depth_m.astype(float)
-    depth = np.where(np.isfinite(depth), depth, np.inf)
+    depth = np.where(np.isfinite(depth) & (depth > 0), depth, np.inf)  # invalid: not occluding
     visible = inside & (depth >= t - occlusion_tolerance_m)
     return inside, visible
 

@@ -8,9 +8,10 @@ executes one :class:`~optisight.types.Action`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
+from optisight.sim.sensors.config import SensorConfig
 from optisight.types import Observation, Pose, StepResult
 
 if TYPE_CHECKING:
@@ -41,6 +42,9 @@ class SimConfig:
         shadows: Render shadows (slower on a CPU renderer).
         max_steps: The simulator truncates after this many actions (0 = never; the agent's
             own budget usually ends an episode first).
+        sensors: Sensor models (:class:`~optisight.sim.sensors.config.SensorConfig`); the
+            default ``ideal`` profile renders exactly and reports the exact pose. A profile
+            name (``"realistic"``) or a dict (as ``asdict`` writes it) is accepted too.
     """
 
     width: int = 640
@@ -61,9 +65,13 @@ class SimConfig:
     render_segmentation: bool = True
     shadows: bool = False
     max_steps: int = 0
+    sensors: SensorConfig = field(default_factory=SensorConfig)
 
     def __post_init__(self) -> None:
         from optisight.errors import ConfigError
+
+        if not isinstance(self.sensors, SensorConfig):
+            object.__setattr__(self, "sensors", SensorConfig.coerce(self.sensors))
 
         if self.width < 16 or self.height < 16:
             raise ConfigError(f"image size must be at least 16x16, got {self.width}x{self.height}")
@@ -103,7 +111,8 @@ class Simulator(Protocol):
 
     @property
     def pose(self) -> Pose:
-        """The robot's current pose."""
+        """The robot's TRUE pose (for the oracle and the metrics; the observation carries the
+        agent's odometry estimate, which differs under a noisy motion model)."""
         ...
 
     @property

@@ -20,6 +20,16 @@ from optisight.errors import RendererError, SimulatorError
 from optisight.geometry.camera import T_world_camera_from_pose, wrap_angle
 from optisight.sim.base import SimConfig
 from optisight.sim.mujoco.compile import CompiledScene, compile_scene
+from optisight.sim.mujoco.optics import (
+    SceneOptics,
+    depth_scene_option,
+    hide_glass,
+    reflect_mirror_depth,
+    restore_groups,
+)
+from optisight.sim.sensors.depth import apply_depth_model
+from optisight.sim.sensors.motion import MotionModel, dead_reckon_move, dead_reckon_turn
+from optisight.sim.sensors.rgb import RgbSensor
 from optisight.types import (
     Action,
     ActionKind,
@@ -55,6 +65,12 @@ class MujocoSimulator:
         scenario: The scenario whose scenes (one per seed) are simulated.
         config: Robot, camera and action settings.
 
+    The sensor models of ``config.sensors`` (see :mod:`optisight.sim.sensors`) are applied
+    here: glass and mirror optics and the depth model on the depth image, the RGB model on the
+    colour image, the motion model on moves and turns. With a noisy motion model the
+    observation carries the dead-reckoned pose; :attr:`pose` stays the true one. All noise is
+    drawn from generators seeded by (scenario id, seed).
+
     Example::
 
         with MujocoSimulator(scenario, SimConfig(width=320, height=240)) as sim:
@@ -69,6 +85,11 @@ class MujocoSimulator:
         self._data: mujoco.MjData | None = None
         self._renderer: mujoco.Renderer | None = None
         self._pose = Pose(0.0, 0.0, 0.0)
+        self._estimate = self._pose
+        self._optics: SceneOptics | None = None
+        self._motion: MotionModel | None = None
+        self._rgb_sensor: RgbSensor | None = None
+        self._depth_rng: np.random.Generator | None = None
         self._tilt_rad = 0.0
         self._time_s = 0.0
         self._step = 0
@@ -105,11 +126,21 @@ class MujocoSimulator:
         self._pose = Pose(float(start.x_m), float(start.y_m), float(wrap_angle(start.yaw_rad)))
         self._tilt_rad = math.radians(_clamp_tilt(self.scenario.start_tilt_deg))
         self._time_s, self._step, self._collisions, self._terminated = 0.0, 0, 0, False
+        self._estimate = self._pose  # odometry starts at the true start pose
+        self._seed_sensors(seed)
         depth = self._penetration(self._pose)
         if depth > 0:
             log.warning("start pose %s overlaps the scene by %.3f m", self._pose, depth)
         info = {"scenario_id": self.scenario.id, "seed": seed, "start_pose": self._pose.to_dict()}
         return self.observe(), info
+
+    def _seed_sensors(self, seed: int) -> None:
+        from optisight.scenarios.scenario import episode_rng
+
+        sensors, sid = self.config.sensors, self.scenario.id
+        self._motion = MotionModel(sensors.motion, episode_rng(sid, seed, "sensors/motion"))
+        self._rgb_sensor = RgbSensor(sensors.rgb, episode_rng(sid, seed, "sensors/rgb"))
+        self._depth_rng = episode_rng(sid, seed, "sensors/depth")
 
     def _load(self, scene: SceneSpec) -> None:
         if self._compiled is not None and self._compiled.scene == scene:
@@ -121,6 +152,11 @@ class MujocoSimulator:
         self._compiled = compiled
         self._data = mujoco.MjData(compiled.model)
         self._renderer = _make_renderer(compiled.model, self.config)
+        depth_cfg = self.config.sensors.depth
+        self._optics = None
+        if depth_cfg.glass_transparent or depth_cfg.mirror_reflected:
+            mujoco.mj_kinematics(compiled.model, self._data)
+            self._optics = SceneOptics.of(compiled, self._data)
 
     def close(self) -> None:
         """Release the renderer and model (idempotent)."""
@@ -141,8 +177,13 @@ class MujocoSimulator:
 
     @property
     def pose(self) -> Pose:
-        """The robot's current pose."""
+        """The robot's TRUE pose (the observation carries the odometry estimate)."""
         return self._pose
+
+    @property
+    def pose_estimate(self) -> Pose:
+        """The pose the robot's odometry reports (equal to :attr:`pose` without motion noise)."""
+        return self._estimate
 
     @property
     def camera_tilt_rad(self) -> float:
@@ -190,14 +231,13 @@ class MujocoSimulator:
         kind = action.kind
         if kind in (ActionKind.MOVE_FORWARD, ActionKind.MOVE_BACKWARD):
             sign = 1.0 if kind is ActionKind.MOVE_FORWARD else -1.0
-            moved, hit = self._move(sign * action.amount)
+            moved, hit = self._noisy_move(sign * action.amount)
             info.update(moved_m=moved, collided=hit is not None, hit=hit)
             if hit is not None:
                 self._collisions += 1
             self._time_s += action.amount / cfg.linear_speed_m_s
         elif kind in (ActionKind.TURN_LEFT, ActionKind.TURN_RIGHT):
-            yaw = float(wrap_angle(self._pose.yaw_rad + math.radians(action.signed_turn_deg)))
-            self._pose = Pose(self._pose.x_m, self._pose.y_m, yaw)
+            self._noisy_turn(action.signed_turn_deg)
             self._time_s += action.amount / cfg.angular_speed_deg_s
         elif kind is ActionKind.SET_TILT:
             new = math.radians(_clamp_tilt(action.amount))
@@ -217,6 +257,31 @@ class MujocoSimulator:
             truncated=truncated,
             info=info,
         )
+
+    def _noisy_move(self, commanded_m: float) -> tuple[float, str | None]:
+        """Execute a move through the motion model; dead-reckon the odometry estimate."""
+        if self._motion is None or not self._motion.cfg.enabled:
+            moved, hit = self._move(commanded_m)
+            self._estimate = self._pose
+            return moved, hit
+        executed = self._motion.move(commanded_m)
+        moved, hit = self._move(executed.distance_m)
+        fraction = moved / abs(executed.distance_m) if executed.distance_m != 0.0 else 0.0
+        p = self._pose
+        yaw = float(wrap_angle(p.yaw_rad + executed.yaw_error_rad * min(fraction, 1.0)))
+        self._pose = Pose(p.x_m, p.y_m, yaw)
+        self._estimate = dead_reckon_move(self._estimate, commanded_m, fraction)
+        return moved, hit
+
+    def _noisy_turn(self, commanded_deg: float) -> None:
+        executed = commanded_deg
+        if self._motion is not None and self._motion.cfg.enabled:
+            executed = self._motion.turn_deg(commanded_deg)
+            self._estimate = dead_reckon_turn(self._estimate, commanded_deg)
+        yaw = float(wrap_angle(self._pose.yaw_rad + math.radians(executed)))
+        self._pose = Pose(self._pose.x_m, self._pose.y_m, yaw)
+        if self._motion is None or not self._motion.cfg.enabled:
+            self._estimate = self._pose
 
     def _move(self, distance_m: float) -> tuple[float, str | None]:
         """Sweep the robot ``distance_m`` along its heading; returns (path length, hit geom)."""
@@ -305,15 +370,15 @@ class MujocoSimulator:
         return self._prepare_render().render()
 
     def observe(self) -> Observation:
-        """Render the current state without acting."""
+        """Render the current state without acting (sensor models applied)."""
         c = self.compiled
         cfg = self.config
+        intrinsics = CameraIntrinsics.from_hfov(cfg.hfov_deg, cfg.width, cfg.height)
+        T_true = T_world_camera_from_pose(
+            self._pose, cfg.camera_height_m, self._tilt_rad, cfg.camera_forward_m
+        )
         r = self._prepare_render()
         rgb = r.render()
-        r.enable_depth_rendering()
-        depth = r.render()
-        r.disable_depth_rendering()
-        depth = np.where(depth >= cfg.depth_far_m, np.float32(np.inf), depth).astype(np.float32)
         truth = None
         if cfg.render_segmentation:
             r.enable_segmentation_rendering()
@@ -321,21 +386,59 @@ class MujocoSimulator:
             r.disable_segmentation_rendering()
             is_geom = seg[..., 1] == _GEOM
             ids = np.where(is_geom, c.geom_instance[np.where(is_geom, seg[..., 0], 0)], -1)
-            truth = GroundTruth(ids.astype(np.int32), c.instances, c.openings)
+            truth = GroundTruth(
+                ids.astype(np.int32), c.instances, c.openings, self._pose, T_true
+            )
+        depth = self._render_depth(r, intrinsics, T_true)
+        if self._rgb_sensor is not None:
+            rgb = self._rgb_sensor.apply(rgb)
+        T_est = T_true
+        if self._estimate != self._pose:
+            T_est = T_world_camera_from_pose(
+                self._estimate, cfg.camera_height_m, self._tilt_rad, cfg.camera_forward_m
+            )
         return Observation(
             rgb=rgb,
             depth_m=depth,
-            intrinsics=CameraIntrinsics.from_hfov(cfg.hfov_deg, cfg.width, cfg.height),
-            T_world_camera=T_world_camera_from_pose(
-                self._pose, cfg.camera_height_m, self._tilt_rad, cfg.camera_forward_m
-            ),
-            pose=self._pose,
+            intrinsics=intrinsics,
+            T_world_camera=T_est,
+            pose=self._estimate,
             camera_tilt_rad=self._tilt_rad,
             camera_height_m=cfg.camera_height_m,
             time_s=self._time_s,
             step=self._step,
             ground_truth=truth,
         )
+
+    def _render_depth(
+        self, r: mujoco.Renderer, intrinsics: CameraIntrinsics, T_true: np.ndarray
+    ) -> np.ndarray:
+        """The depth image: optics (glass, mirror) and the depth model as configured."""
+        cfg = self.config
+        dcfg = cfg.sensors.depth
+        optics = self._optics
+        model = self.compiled.model
+        hidden = None
+        if optics is not None and dcfg.glass_transparent and optics.glass_geoms.size:
+            hidden = hide_glass(model, optics)
+            r.update_scene(self._data, camera=self.compiled.camera_id,
+                           scene_option=depth_scene_option())
+        try:
+            r.enable_depth_rendering()
+            depth = r.render()
+            r.disable_depth_rendering()
+        finally:
+            if hidden is not None and optics is not None:
+                restore_groups(model, optics.glass_geoms, hidden)
+        if optics is not None and dcfg.mirror_reflected:
+            depth = reflect_mirror_depth(
+                depth, intrinsics, T_true, self.compiled, self._data, optics
+            )
+        depth = np.where(depth >= cfg.depth_far_m, np.float32(np.inf), depth).astype(np.float32)
+        if dcfg.enabled:
+            assert self._depth_rng is not None
+            depth = apply_depth_model(depth, intrinsics, dcfg, self._depth_rng)
+        return depth
 
     def camera_pose_mujoco(self) -> np.ndarray:
         """MuJoCo's own camera-to-world transform converted to OpenCV axes (for checks)."""
