@@ -60,8 +60,9 @@ class DepthFrame:
         """``(s, h, sd, hits, s_pt)`` of rays against a wall: where each ray crosses the plane
         (``s`` along it, ``h`` height; ``hits`` where it does, in front of the camera), the
         depth point's signed distance from the plane ``sd`` (+ toward the camera; ``-inf``
-        where depth is missing), the depth point's own position ``s_pt`` along the wall and its
-        height ``z_pt`` (``nan`` where depth is missing)."""
+        where nothing was hit, ``nan`` where the reading is invalid: 0 or nan), the depth
+        point's own position ``s_pt`` along the wall and its height ``z_pt`` (``nan`` where
+        depth is missing)."""
         n, p0 = wall.normal_xy, wall.point_xy
         if rays is self.rays:
             depth, valid = self.depth, self.valid
@@ -77,7 +78,11 @@ class DepthFrame:
         s = (X[..., :2] - p0) @ wall.direction_xy
         h = X[..., 2]
         P = self.origin[:2] + depth[..., None] * rays[..., :2]
-        sd = np.where(valid, (P - p0) @ n, -np.inf)
+        # no depth: "beyond" only where nothing was hit (inf); an invalid reading (0/nan from
+        # a modelled sensor) is unknown, neither on the plane nor through it
+        raw = self.obs.depth_m
+        far = np.isposinf(raw[:: self.stride, :: self.stride] if rays is self.rays else raw)
+        sd = np.where(valid, (P - p0) @ n, np.where(far, -np.inf, np.nan))
         s_pt = np.where(valid, (P - p0) @ wall.direction_xy, np.nan)
         z_pt = np.where(valid, self.origin[2] + depth * rays[..., 2], np.nan)
         return s, h, sd, hits, s_pt, z_pt

@@ -178,7 +178,9 @@ def localize_door(
     X = origin + np.where(hits, t_plane, 0.0)[..., None] * dirs
     s = (X[..., :2] - p0) @ t_dir
     h = X[..., 2]
-    sd = np.where(fin, (pts[..., :2] - p0) @ n, -np.inf)  # signed: + toward the camera
+    # signed: + toward the camera; no hit (inf) is through, an invalid reading (0/nan) unknown
+    far = np.isposinf(depth[r0:r1, c0:c1])
+    sd = np.where(fin, (pts[..., :2] - p0) @ n, np.where(far, -np.inf, np.nan))
     through = hits & (sd < -cfg.through_margin_m) & (h > -0.05)
     on_plane = hits & (np.abs(sd) < max(cfg.inlier_tol_m, 0.04))
 
