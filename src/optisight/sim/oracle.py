@@ -4,8 +4,13 @@ The oracle is for metrics and tests only; the agent never reads it.
 
 * **Clearance** is exact: the signed distance from a point (the robot centre) to the nearest
   solid surface of :func:`~optisight.scenarios.footprint.footprint_shapes`.
-* **Success** (:meth:`Oracle.is_success`): the robot centre stands outside the start-room
-  polygon *and* at least ``success_margin_m`` past the exit threshold along its outward normal.
+* **Success** (:meth:`Oracle.is_success`) is topological: the robot centre stands in the space
+  that the start room reaches only through its exit doorway (the hallway and what lies beyond
+  it) *and* at least ``success_margin_m`` past the exit threshold along its outward normal. That
+  space is a 4-connected flood fill over the scene's floor (room polygons and doorway gaps, walls
+  and glass solid) from just beyond the exit, with the start room, the exit gap and every other
+  doorway of the start room closed. A closet, ensuite or balcony entered through another
+  doorway of the start room never counts, even where it lies beyond the exit's line.
 * **Geodesic distance** (:meth:`Oracle.geodesic_distance_m`): the length of the shortest
   collision-free path of the robot centre to the success region. A cost-to-go map is computed
   once with :class:`skimage.graph.MCP_Geometric` (8-connected) on the grid of free robot-centre
@@ -94,6 +99,7 @@ class Oracle:
         self._costs: dict[bool, np.ndarray] = {}
         self._mcp: dict[bool, MCP_Geometric] = {}
         self._success_cells: np.ndarray | None = None
+        self._beyond_exit: np.ndarray | None = None
         self._kind_fields: tuple[np.ndarray, np.ndarray] | None = None
 
     # ---- exact queries ------------------------------------------------------------------------
@@ -130,7 +136,66 @@ class Oracle:
 
         centre, normal, _ = self.spec.exit_threshold()
         past = (pts - centre) @ normal >= self.success_margin_m
-        return past & ~points_in_polygon(pts, self.spec.start_room.polygon)
+        ok = past & ~points_in_polygon(pts, self.spec.start_room.polygon)
+        idx = np.floor((pts - self.origin_xy) / self.resolution_m).astype(int)
+        rows, cols = idx[:, 1], idx[:, 0]
+        n_rows, n_cols = self.grid_shape
+        on_grid = (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
+        beyond = np.zeros(len(pts), dtype=bool)
+        mask = self.beyond_exit_mask()
+        beyond[on_grid] = mask[rows[on_grid], cols[on_grid]]
+        return ok & beyond
+
+    def start_room_doorways(self) -> list[str]:
+        """Names of the doorways in the start room's walls (the exit among them)."""
+        from optisight.scenarios.footprint import points_in_polygon
+
+        names = []
+        room = self.spec.start_room.polygon
+        for wall in self.spec.walls:
+            n = wall.left_normal
+            for o in wall.openings:
+                if o.kind != "doorway":
+                    continue
+                c = wall.point_at(o.center_m)
+                off = wall.thickness_m / 2.0 + 2.0 * self.resolution_m
+                probes = np.array([c + n * off, c - n * off])
+                if points_in_polygon(probes, room).any():
+                    names.append(o.name)
+        return names
+
+    def beyond_exit_mask(self) -> np.ndarray:
+        """``(rows, cols) bool`` floor cells the start room reaches only through its exit.
+
+        Cached. The flood runs over cells inside a room or doorway gap whose centre is at least
+        half a cell from any wall or glass surface, with the start room, the exit gap and the
+        start room's other doorways removed, seeded just beyond the exit threshold.
+        """
+        if self._beyond_exit is not None:
+            return self._beyond_exit
+        from optisight.scenarios.footprint import points_in_polygon
+
+        res = self.resolution_m
+        solid = signed_distance_field(self.shapes, self._centres, ("wall", "glass"))
+        domain = self._inside & (solid.reshape(self.grid_shape) > res / 2.0)
+        start = points_in_polygon(self._centres, self.spec.start_room.polygon)
+        domain &= ~start.reshape(self.grid_shape)
+        closed = set(self.start_room_doorways())
+        for gap in doorway_shapes(self.spec, pad_m=res):
+            if gap.name in closed:
+                domain &= ~(gap.signed_distance(self._centres) <= res).reshape(self.grid_shape)
+        labels, _ = ndimage.label(domain)
+        centre, normal, _ = self.spec.exit_threshold()
+        wall, _ = self.spec.exit
+        seeds = set()
+        for k in range(1, 9):
+            i, j = self.cell_of(centre + normal * (wall.thickness_m / 2.0 + k * res))
+            if 0 <= i < self.grid_shape[0] and 0 <= j < self.grid_shape[1] and labels[i, j]:
+                seeds.add(int(labels[i, j]))
+        if not seeds:
+            log.warning("scene %s: no floor beyond the exit of the start room", self.spec.name)
+        self._beyond_exit = np.isin(labels, sorted(seeds)) & (labels > 0)
+        return self._beyond_exit
 
     def success_region_mask(self, free_only: bool = True) -> np.ndarray:
         """``(rows, cols) bool`` cells whose centre passes :meth:`is_success`.
