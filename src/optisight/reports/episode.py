@@ -51,9 +51,10 @@ def draw_episode(ax: Axes, events: Sequence[dict[str, Any]], radius_m: float = 0
         events: The episode's trace events.
         radius_m: Robot radius for the start/end footprints.
     """
-    from optisight.reports.topdown import draw_pose
+    from optisight.reports.topdown import draw_odometry, draw_pose
 
     steps = [e for e in events if e.get("type") == "step"]
+    draw_odometry(ax, events)  # the agent's own pose estimate, when odometry is noisy
     segs = [[e["prev_pose"][:2], e["pose"][:2]] for e in steps if "prev_pose" in e]
     colors = [STATE_COLORS.get(e.get("state", ""), "#333333") for e in steps if "prev_pose" in e]
     if segs:
@@ -89,6 +90,8 @@ def _legend(ax: Axes, events: Sequence[dict[str, Any]]) -> None:
     if any(e.get("type") == "door_target" for e in events):
         handles.append(Line2D([], [], color="#bcbd22", marker="*", ls="", ms=10,
                               mec="#333333", label="door target"))
+    if any("pose_estimate" in e for e in events if e.get("type") == "step"):
+        handles.append(Line2D([], [], color="#555555", ls="--", lw=1.2, label="odometry"))
     if any(e.get("collided") for e in events if e.get("type") == "step"):
         handles.append(Line2D([], [], color="#d62728", marker="x", ls="", ms=8, label="collision"))
     ax.legend(handles=handles, loc="lower right", fontsize=7, framealpha=0.8)

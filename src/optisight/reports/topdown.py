@@ -8,6 +8,7 @@ paths, waypoints and detections on the same axes. World metres on both axes, +Y 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -256,3 +257,22 @@ def save_topdown(
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=dpi)
     return out
+
+
+def draw_odometry(ax: Axes, events: Sequence[dict[str, Any]]) -> bool:
+    """Draw the agent's dead-reckoned path (``pose_estimate`` of the step events) as a dashed
+    line beside the true one; returns False when the trace has no estimate (exact odometry).
+
+    Args:
+        ax: Axes with the scene (and usually the true trajectory) drawn.
+        events: The episode's trace events.
+    """
+    steps = [e for e in events if e.get("type") == "step"]
+    if not any("pose_estimate" in e for e in steps):
+        return False
+    start = next((e for e in events if e.get("type") == "episode_start"), None)
+    pts = [start["start_pose"][:2]] if start is not None else []
+    pts += [e.get("pose_estimate", e["pose"])[:2] for e in steps]
+    xy = np.asarray(pts, dtype=float)
+    ax.plot(xy[:, 0], xy[:, 1], "--", color="#555555", lw=1.2, zorder=9, label="odometry")
+    return True

@@ -11,8 +11,14 @@ from optisight.sim.oracle import Oracle
 
 
 def _door(name: str, center_m: float, *, exit_: bool = False) -> dict[str, Any]:
-    return {"name": name, "kind": "doorway", "center_m": center_m, "width_m": 0.9,
-            "height_m": 2.1, "is_exit": exit_}
+    return {
+        "name": name,
+        "kind": "doorway",
+        "center_m": center_m,
+        "width_m": 0.9,
+        "height_m": 2.1,
+        "is_exit": exit_,
+    }
 
 
 def _closet_scene(closet_door: bool = True) -> dict[str, Any]:

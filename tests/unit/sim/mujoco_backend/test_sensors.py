@@ -63,11 +63,13 @@ def _glass_scene() -> dict[str, Any]:
 
 def test_glass_is_transparent_to_depth_but_not_to_rgb(make_sim) -> None:
     pose = Pose(3.0, 1.5, math.pi)  # facing west through the pane at x = 2
-    ideal_sim, ideal = make_sim(pose=pose, scene=_glass_scene())
+    _ideal_sim, ideal = make_sim(pose=pose, scene=_glass_scene())
     optics = _sensors(enabled=False)
     _sim, obs = make_sim(pose=pose, scene=_glass_scene(), config={"sensors": optics})
     gt = ideal.ground_truth
-    glass_ids = [i for i, info in gt.instances.items() if info.semantic_class is SemanticClass.GLASS]
+    glass_ids = [
+        i for i, info in gt.instances.items() if info.semantic_class is SemanticClass.GLASS
+    ]
     on_glass = np.isin(gt.instance_ids, glass_ids)
     h, w = on_glass.shape
     band = np.zeros_like(on_glass)
@@ -82,8 +84,16 @@ def test_glass_is_transparent_to_depth_but_not_to_rgb(make_sim) -> None:
 
 
 def _mirror_scene() -> dict[str, Any]:
-    mirror = {"name": "mirror", "kind": "mirror", "wall": "west", "side": "left",
-              "center_m": 1.5, "bottom_m": 0.4, "width_m": 1.6, "height_m": 1.8}
+    mirror = {
+        "name": "mirror",
+        "kind": "mirror",
+        "wall": "west",
+        "side": "left",
+        "center_m": 1.5,
+        "bottom_m": 0.4,
+        "width_m": 1.6,
+        "height_m": 1.8,
+    }
     return room_dict(decor=[mirror])
 
 
@@ -146,8 +156,9 @@ def test_realistic_noise_is_deterministic_per_seed(make_sim) -> None:
 def test_odometry_drift_variance_after_n_steps_matches_the_model(make_sim) -> None:
     """Many seeds: the along-track error after N moves and the heading error after N turns
     have the variances of the motion model (5-sigma bands from the number of seeds)."""
-    cfg = SensorConfig.profile("realistic", depth={"enabled": False, "glass_transparent": False,
-                                                   "mirror_reflected": False})
+    cfg = SensorConfig.profile(
+        "realistic", depth={"enabled": False, "glass_transparent": False, "mirror_reflected": False}
+    )
     start = Pose(1.0, 1.5, 0.0)
     sim, _ = make_sim(pose=start, config={"sensors": cfg, "width": 16, "height": 16})
     n_steps, step_m, turn_deg, seeds = 8, 0.25, 10.0, 300

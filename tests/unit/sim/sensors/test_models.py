@@ -45,7 +45,10 @@ def test_profiles_and_bad_parameters() -> None:
     real = SensorConfig.profile("realistic")
     assert real.depth.enabled and real.rgb.enabled and real.motion.enabled
     assert SensorConfig.coerce("realistic") == real
-    assert SensorConfig.coerce({"name": "realistic", "depth": {"max_range_m": 4.0}}).depth.max_range_m == 4.0
+    assert (
+        SensorConfig.coerce({"name": "realistic", "depth": {"max_range_m": 4.0}}).depth.max_range_m
+        == 4.0
+    )
     with pytest.raises(ConfigError, match="valid"):
         SensorConfig.profile("lidar")
     with pytest.raises(ConfigError, match="valid"):
@@ -68,8 +71,15 @@ def test_incidence_angle_of_a_tilted_plane_matches_geometry() -> None:
 
 
 def test_grazing_pixels_and_range_limits_are_invalid() -> None:
-    cfg = DepthNoiseConfig(enabled=True, sigma_a_m=0.0, sigma_b_per_m=0.0, grazing_gain_m=0.0,
-                           disparity_step_px=0.0, shadow=False, grazing_max_deg=60.0)
+    cfg = DepthNoiseConfig(
+        enabled=True,
+        sigma_a_m=0.0,
+        sigma_b_per_m=0.0,
+        grazing_gain_m=0.0,
+        disparity_step_px=0.0,
+        shadow=False,
+        grazing_max_deg=60.0,
+    )
     tilt = math.radians(45.0)
     z = _plane_depth(-np.array([math.sin(tilt), 0.0, -math.cos(tilt)]), 1.5)
     out = apply_depth_model(z, K, cfg, np.random.default_rng(0))
@@ -80,7 +90,9 @@ def test_grazing_pixels_and_range_limits_are_invalid() -> None:
     keep = (theta < math.radians(60.0)) & ~edge & in_range
     assert keep.sum() > 1000 and np.allclose(out[keep], z[keep], atol=1e-5)
     assert graze.sum() > 1000 and np.all(out[z > cfg.max_range_m] == 0.0)
-    near = apply_depth_model(np.full((240, 320), 0.15, np.float32), K, cfg, np.random.default_rng(0))
+    near = apply_depth_model(
+        np.full((240, 320), 0.15, np.float32), K, cfg, np.random.default_rng(0)
+    )
     assert np.all(near == 0.0)  # below the 0.2 m minimum range
 
 
@@ -92,13 +104,20 @@ def test_shadow_band_width_is_the_disparity_step_across_the_edge() -> None:
     band = shadow_mask(disparity, 64)
     width = math.floor(K.fx * cfg.baseline_m * (1.0 / 1.0 - 1.0 / 3.0))
     assert width >= 3
-    assert band[:, 200 - width:200].all() and not band[:, : 200 - width].any()
+    assert band[:, 200 - width : 200].all() and not band[:, : 200 - width].any()
     assert not band[:, 200:].any()
 
 
 def test_flying_pixels_lie_between_the_two_sides_of_an_edge() -> None:
-    cfg = DepthNoiseConfig(enabled=True, sigma_a_m=0.0, sigma_b_per_m=0.0, grazing_gain_m=0.0,
-                           disparity_step_px=0.0, shadow=False, flying_prob=1.0)
+    cfg = DepthNoiseConfig(
+        enabled=True,
+        sigma_a_m=0.0,
+        sigma_b_per_m=0.0,
+        grazing_gain_m=0.0,
+        disparity_step_px=0.0,
+        shadow=False,
+        flying_prob=1.0,
+    )
     z = np.full((240, 320), 3.0, np.float32)
     z[:, 160:] = 1.0
     out = apply_depth_model(z, K, cfg, np.random.default_rng(1))
