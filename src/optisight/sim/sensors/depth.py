@@ -11,7 +11,7 @@ The model (every coefficient is a :class:`~optisight.sim.sensors.config.DepthNoi
    theta^2 / (pi/2 - theta)^2``. Defaults ``a = 1.2 mm, b = 1.9 mm/m^2, c = 0.4 m,
    g = 0.1 mm m^0.5`` are the fitted axial-noise model of the Kinect (Nguyen, Izadi and Lovell,
    "Modeling Kinect Sensor Noise for Improved 3D Reconstruction and Tracking", 3DIMPVT 2012):
-   about 1.5 mm at 0.8 m, 9 mm at 2.5 m and 41 mm at 5 m for a surface facing the camera.
+   about 1.5 mm at 0.8 m, 9.6 mm at 2.5 m and 41 mm at 5 m for a surface facing the camera.
 3. **Flying pixels**: an edge pixel, with probability ``flying_prob``, reads a uniform mix of
    its own depth and that of the neighbour across the edge (time-of-flight / stereo mixing).
 4. **Quantization** in disparity ``d = f b / z`` with step ``disparity_step_px`` at the native
