@@ -54,6 +54,11 @@ class ObstacleMapConfig:
             seen above a table does not turn the table into structure or wall.
         max_range_m: Points farther than this (horizontally, from the camera) are ignored.
         depth_stride: Use every ``depth_stride``-th pixel in both directions.
+        flying_pixel_jump_rel: A depth pixel that lies between its two neighbours along a row
+            (or a column) and differs from both by more than this fraction of its depth is a
+            flying pixel (a mix of the two sides of a depth edge, as time-of-flight and stereo
+            sensors report them) and is ignored; 0 keeps every pixel. A rendered (ideal) depth
+            edge has no such pixels: each pixel lies on one side.
         carve_below_m: Free space is carved along a ray only where the ray runs lower than
             this above the floor: a higher ray may pass over a low obstacle, so it proves
             nothing about the floor beneath it.
@@ -81,6 +86,7 @@ class ObstacleMapConfig:
     ceiling_height_m: float = 2.4
     max_range_m: float = 5.0
     depth_stride: int = 2
+    flying_pixel_jump_rel: float = 0.1
     carve_below_m: float = 0.05
     robot_radius_m: float = 0.18
     safety_margin_m: float = 0.50
@@ -109,6 +115,10 @@ class ObstacleMapConfig:
             )
         if not self.structure_height_m < self.wall_height_m < self.ceiling_height_m:
             raise ConfigError("need structure_height_m < wall_height_m < ceiling_height_m")
+        if self.flying_pixel_jump_rel < 0:
+            raise ConfigError(
+                f"flying_pixel_jump_rel must be >= 0, got {self.flying_pixel_jump_rel}"
+            )
         if self.depth_stride < 1:
             raise ConfigError(f"depth_stride must be >= 1, got {self.depth_stride}")
         if self.log_odds_hit <= 0 or self.log_odds_miss >= 0:

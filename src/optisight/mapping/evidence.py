@@ -64,10 +64,43 @@ def _normalized_rays(intrinsics: CameraIntrinsics, stride: int) -> tuple[np.ndar
     return rx_grid, ry_grid
 
 
+def flying_pixels(depth_m: np.ndarray, jump_rel: float) -> np.ndarray:
+    """``(H, W) bool``: pixels whose depth lies strictly between a nearer and a farther pixel on
+    opposite sides along a row or a column (offsets 1-1, 1-2 and 2-1, so a pair of adjacent
+    mixed pixels is caught too), more than ``jump_rel`` of its own depth from both.
+
+    >>> flying_pixels(np.array([[1.0, 1.0, 1.5, 2.2, 3.0, 3.0]]), 0.1).astype(int).tolist()
+    [[0, 0, 1, 1, 0, 0]]
+    """
+    d = np.asarray(depth_m, dtype=np.float64)
+    out = np.zeros(d.shape, dtype=bool)
+    if jump_rel <= 0:
+        return out
+    pad = np.pad(d, 2, mode="edge")
+    h, w = d.shape
+
+    def shifted(dy: int, dx: int) -> np.ndarray:
+        return pad[2 + dy : 2 + dy + h, 2 + dx : 2 + dx + w]
+
+    tol = jump_rel * d
+    with np.errstate(invalid="ignore"):
+        for back, ahead in ((1, 1), (1, 2), (2, 1)):
+            for dy, dx in ((0, 1), (1, 0)):
+                a = shifted(-back * dy, -back * dx)
+                b = shifted(ahead * dy, ahead * dx)
+                out |= ((a - d > tol) & (d - b > tol)) | ((b - d > tol) & (d - a > tol))
+    return out
+
+
 def lift_depth(
-    depth_m: np.ndarray, intrinsics: CameraIntrinsics, T_world_camera: np.ndarray, stride: int
+    depth_m: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    T_world_camera: np.ndarray,
+    stride: int,
+    flying_jump_rel: float = 0.0,
 ) -> np.ndarray:
-    """World points ``(K, 3)`` of the finite, positive depth samples (every ``stride`` pixel).
+    """World points ``(K, 3)`` of the finite, positive depth samples (every ``stride`` pixel),
+    flying pixels (see :func:`flying_pixels`) left out when ``flying_jump_rel > 0``.
 
     The same transform as :func:`optisight.geometry.camera.transform_points` applied to
     :func:`~optisight.geometry.camera.unproject` of the strided pixels, written out per
@@ -76,6 +109,8 @@ def lift_depth(
     d = np.asarray(depth_m)[::stride, ::stride]
     rx, ry = _normalized_rays(intrinsics, stride)
     valid = np.isfinite(d) & (d > 0)
+    if flying_jump_rel > 0:
+        valid &= ~flying_pixels(depth_m, flying_jump_rel)[::stride, ::stride]
     z = d[valid].astype(np.float64)
     x, y = rx[valid] * z, ry[valid] * z
     T = np.asarray(T_world_camera, dtype=np.float64)
@@ -113,7 +148,9 @@ def frame_evidence(
     tall = np.zeros(n2, dtype=bool)
     wall = np.zeros(n2, dtype=bool)
 
-    p = lift_depth(depth_m, intrinsics, T_world_camera, config.depth_stride)
+    p = lift_depth(
+        depth_m, intrinsics, T_world_camera, config.depth_stride, config.flying_pixel_jump_rel
+    )
     cam = np.asarray(T_world_camera, dtype=np.float64)[:3, 3]
     dx, dy = p[:, 0] - cam[0], p[:, 1] - cam[1]
     in_range = dx * dx + dy * dy <= config.max_range_m**2
