@@ -1,0 +1,70 @@
+"""The map under a modelled depth sensor: invalid pixels are unknown, flying pixels ignored."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from optisight.mapping.config import ObstacleMapConfig
+from optisight.mapping.evidence import flying_pixels, frame_evidence
+from optisight.sim.sensors.config import DepthNoiseConfig
+from optisight.sim.sensors.depth import apply_depth_model
+from optisight.types import Pose
+
+from .conftest import SyntheticCamera
+
+BOX = ((2.0, -0.3, 0.0), (2.4, 0.3, 0.8))
+"""A 0.8 m tall box 2 m ahead; the floor behind it is hidden from the camera."""
+
+WALL = ((5.0, -3.0, 0.0), (5.2, 3.0, 2.6))
+
+
+def _evidence(depth: np.ndarray, cfg: ObstacleMapConfig):  # type: ignore[no-untyped-def]
+    cam = SyntheticCamera()
+    obs = cam.observe(Pose(0.0, 0.0, 0.0), 0.0, [BOX, WALL])
+    n = cfg.cells
+    origin = np.array([-cfg.size_m / 2, -cfg.size_m / 2])
+    return frame_evidence(depth, obs.intrinsics, obs.T_world_camera, origin, n, cfg), obs
+
+
+def test_invalid_pixels_give_no_evidence() -> None:
+    cfg = ObstacleMapConfig()
+    obs = SyntheticCamera().observe(Pose(0.0, 0.0, 0.0), 0.0, [BOX, WALL])
+    full, _ = _evidence(obs.depth_m, cfg)
+    holes = obs.depth_m.copy()
+    holes[:, : holes.shape[1] // 2] = 0.0  # the left half reads "invalid" (0) ...
+    holes[:10] = np.nan  # ... and so do the top rows (NaN)
+    part, _ = _evidence(holes, cfg)
+    assert 0 < part.points_used < full.points_used
+    assert not np.any(part.hit & ~full.hit) and not np.any(part.free & ~full.free)
+    none, _ = _evidence(np.zeros_like(obs.depth_m), cfg)
+    assert none.points_used == 0 and not none.hit.any() and not none.free.any()
+
+
+def test_flying_pixels_of_a_modelled_sensor_add_no_obstacle_behind_the_box() -> None:
+    obs = SyntheticCamera().observe(Pose(0.0, 0.0, 0.0), 0.0, [BOX, WALL])
+    model = DepthNoiseConfig(
+        enabled=True,
+        sigma_a_m=0.0,
+        sigma_b_per_m=0.0,
+        grazing_gain_m=0.0,
+        disparity_step_px=0.0,
+        shadow=False,
+        flying_prob=1.0,
+    )
+    noisy = apply_depth_model(obs.depth_m, obs.intrinsics, model, np.random.default_rng(0))
+    fly = flying_pixels(noisy, 0.1)
+    ideal_fly = flying_pixels(obs.depth_m, 0.1)
+    # a rendered edge has no mixed pixels (only floor tens of metres away has row-to-row
+    # jumps of 10 %: the view past the wall's end here)
+    assert fly.sum() > 50 and not ideal_fly[obs.depth_m < 20.0].any()
+    cfg = ObstacleMapConfig()
+    clean, _ = _evidence(obs.depth_m, cfg)
+    kept, _ = _evidence(noisy, cfg)
+    raw, _ = _evidence(noisy, replace(cfg, flying_pixel_jump_rel=0.0))
+    phantom = (raw.hit & ~clean.hit).sum()
+    assert phantom > 0  # unfiltered, the mixed pixels become obstacles between box and wall
+    assert (kept.hit & ~clean.hit).sum() < 0.5 * phantom  # the rest lie within 10 % of a side
+    unfiltered, _ = _evidence(obs.depth_m, replace(cfg, flying_pixel_jump_rel=0.0))
+    assert np.array_equal(clean.hit, unfiltered.hit)  # the filter leaves a clean frame alone
