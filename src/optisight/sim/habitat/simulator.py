@@ -90,6 +90,11 @@ class HabitatSimulator:
     def __init__(
         self, scenario: Any, config: SimConfig | None = None, habitat: HabitatConfig | None = None
     ) -> None:
+        if config is not None and not config.sensors.is_ideal:
+            raise ConfigError(
+                "the habitat backend does not apply sensor models yet; run it with the ideal "
+                "profile (--sensors ideal) or use --sim mujoco for --sensors realistic"
+            )
         self._hs = import_habitat()
         self.scenario = scenario
         self.config = config or SimConfig()
