@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from optisight.sim.mujoco.compile import CompiledScene
+from optisight.sim.sensors.config import DepthNoiseConfig
 from optisight.types import CameraIntrinsics, SemanticClass
 
 EXCLUDED_GROUP = 5
@@ -198,3 +199,44 @@ def reflect_mirror_depth(
     out = depth_m.astype(np.float32, copy=True)
     out[on] = (path / norm).astype(np.float32)  # ray length back to z-depth
     return out
+
+
+def render_sensor_depth(
+    r: mujoco.Renderer,
+    compiled: CompiledScene,
+    data: mujoco.MjData,
+    optics: SceneOptics | None,
+    cfg: DepthNoiseConfig,
+    intrinsics: CameraIntrinsics,
+    T_world_camera: np.ndarray,
+) -> np.ndarray:
+    """Render z-depth from ``r``'s current scene with glass hidden and mirror pixels re-cast
+    as ``cfg`` asks (``optics`` is ``None`` when neither is wanted).
+
+    Args:
+        r: The renderer after ``update_scene`` for the head camera.
+        compiled: The scene.
+        data: Its state after ``mj_kinematics``.
+        optics: From :meth:`SceneOptics.of`, or ``None``.
+        cfg: The depth settings (``glass_transparent``, ``mirror_reflected``).
+        intrinsics: The camera.
+        T_world_camera: The TRUE camera-to-world transform.
+
+    Returns:
+        ``(H, W) float32`` z-depth in metres.
+    """
+    model = compiled.model
+    hidden = None
+    if optics is not None and cfg.glass_transparent and optics.glass_geoms.size:
+        hidden = hide_glass(model, optics)
+        r.update_scene(data, camera=compiled.camera_id, scene_option=depth_scene_option())
+    try:
+        r.enable_depth_rendering()
+        depth = r.render()
+        r.disable_depth_rendering()
+    finally:
+        if hidden is not None and optics is not None:
+            restore_groups(model, optics.glass_geoms, hidden)
+    if optics is not None and cfg.mirror_reflected:
+        depth = reflect_mirror_depth(depth, intrinsics, T_world_camera, compiled, data, optics)
+    return np.asarray(depth, dtype=np.float32)

@@ -20,13 +20,7 @@ from optisight.errors import RendererError, SimulatorError
 from optisight.geometry.camera import T_world_camera_from_pose, wrap_angle
 from optisight.sim.base import SimConfig
 from optisight.sim.mujoco.compile import CompiledScene, compile_scene
-from optisight.sim.mujoco.optics import (
-    SceneOptics,
-    depth_scene_option,
-    hide_glass,
-    reflect_mirror_depth,
-    restore_groups,
-)
+from optisight.sim.mujoco.optics import SceneOptics, render_sensor_depth
 from optisight.sim.sensors.depth import apply_depth_model
 from optisight.sim.sensors.motion import MotionModel, dead_reckon_move, dead_reckon_turn
 from optisight.sim.sensors.rgb import RgbSensor
@@ -415,29 +409,12 @@ class MujocoSimulator:
     ) -> np.ndarray:
         """The depth image: optics (glass, mirror) and the depth model as configured."""
         cfg = self.config
-        dcfg = cfg.sensors.depth
-        optics = self._optics
-        model = self.compiled.model
-        hidden = None
-        if optics is not None and dcfg.glass_transparent and optics.glass_geoms.size:
-            hidden = hide_glass(model, optics)
-            r.update_scene(self._data, camera=self.compiled.camera_id,
-                           scene_option=depth_scene_option())
-        try:
-            r.enable_depth_rendering()
-            depth = r.render()
-            r.disable_depth_rendering()
-        finally:
-            if hidden is not None and optics is not None:
-                restore_groups(model, optics.glass_geoms, hidden)
-        if optics is not None and dcfg.mirror_reflected:
-            depth = reflect_mirror_depth(
-                depth, intrinsics, T_true, self.compiled, self._data, optics
-            )
+        depth = render_sensor_depth(r, self.compiled, self._data, self._optics,
+                                    cfg.sensors.depth, intrinsics, T_true)
         depth = np.where(depth >= cfg.depth_far_m, np.float32(np.inf), depth).astype(np.float32)
-        if dcfg.enabled:
+        if cfg.sensors.depth.enabled:
             assert self._depth_rng is not None
-            depth = apply_depth_model(depth, intrinsics, dcfg, self._depth_rng)
+            depth = apply_depth_model(depth, intrinsics, cfg.sensors.depth, self._depth_rng)
         return depth
 
     def camera_pose_mujoco(self) -> np.ndarray:
