@@ -1,0 +1,29 @@
+"""``--sensors`` selects the SimConfig sensor profile; left out, the default stays ideal."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from optisight.cli.options import add_agent_options, run_config_from_args
+from optisight.sim.sensors.config import SensorConfig
+
+
+def _parse(*argv: str) -> argparse.Namespace:
+    p = argparse.ArgumentParser()
+    add_agent_options(p)
+    return p.parse_args(list(argv))
+
+
+def test_sensors_flag_sets_the_profile_and_keeps_the_other_sim_settings() -> None:
+    cfg = run_config_from_args(_parse("--sensors", "realistic", "--width", "160"))
+    assert cfg.sim_config.sensors == SensorConfig.profile("realistic")
+    assert cfg.sim_config.width == 160
+    assert run_config_from_args(_parse()).sim_config.sensors == SensorConfig()
+
+
+def test_unknown_profile_is_refused_by_the_parser(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        _parse("--sensors", "lidar")
+    assert "realistic" in capsys.readouterr().err
