@@ -94,8 +94,8 @@ def incidence_and_edges(
         ``other_m`` (the depth of the neighbour with the largest jump; ``nan`` if none).
     """
     h, w = z_m.shape
-    rx = ((np.arange(w) - intrinsics.cx) / intrinsics.fx)[None, :]
-    ry = ((np.arange(h) - intrinsics.cy) / intrinsics.fy)[:, None]
+    rx = ((np.arange(w) - intrinsics.cx) / intrinsics.fx)[None, :].astype(z_m.dtype)
+    ry = ((np.arange(h) - intrinsics.cy) / intrinsics.fy)[:, None].astype(z_m.dtype)
     # For P = z (rx, ry, 1): (dP/du x dP/dv) is parallel to n = (-fx dz/du, -fy dz/dv,
     # fx rx dz/du + fy ry dz/dv + z), and n . (rx, ry, 1) = z.
     a = np.gradient(z_m, axis=1) * intrinsics.fx
@@ -105,18 +105,18 @@ def incidence_and_edges(
         cos = np.abs(z_m) / (np.sqrt(a * a + b * b + nz * nz) * np.sqrt(rx * rx + ry * ry + 1.0))
         theta = np.arccos(np.clip(cos, 0.0, 1.0))
     padded = np.pad(z_m, 1, mode="edge")
-    neighbours = np.stack(
-        [padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]], axis=0
-    )
-    with np.errstate(invalid="ignore"):
-        jump = np.abs(neighbours - z_m[None])
-        rel = jump / np.fmin(neighbours, z_m[None])
-    missing = ~np.isfinite(neighbours) & np.isfinite(z_m)[None]
-    rel = np.where(missing, np.inf, np.nan_to_num(rel, nan=0.0))
-    edge = np.any(rel > edge_jump_rel, axis=0) & np.isfinite(z_m)
-    pick = np.argmax(np.where(np.isfinite(rel), rel, -1.0), axis=0)
-    other = np.take_along_axis(neighbours, pick[None], axis=0)[0]
-    other = np.where(edge & np.isfinite(other), other, np.nan)
+    best = np.zeros(z_m.shape, dtype=z_m.dtype)
+    other = np.full(z_m.shape, np.nan, dtype=z_m.dtype)
+    hit = np.isfinite(z_m)
+    for nb in (padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.abs(nb - z_m) / np.fmin(nb, z_m)
+        rel = np.where(np.isnan(nb) & hit, np.inf, rel)  # a neighbour with no return
+        better = rel > best  # False where rel is nan (this pixel has no return)
+        best = np.where(better, rel, best)
+        other = np.where(better, nb, other)
+    edge = (best > edge_jump_rel) & hit
+    other = np.where(edge, other, np.nan)
     return theta, edge, other
 
 
@@ -156,23 +156,30 @@ def apply_depth_model(
     """
     if not cfg.enabled:
         return np.asarray(depth_m, dtype=np.float32)
-    z = np.asarray(depth_m, dtype=np.float64)
+    z = np.asarray(depth_m, dtype=np.float32)
     hit = np.isfinite(z) & (z > 0)
-    z = np.where(hit, z, np.nan)
+    z = np.where(hit, z, np.float32(np.nan))
     theta, edge, other = incidence_and_edges(z, intrinsics, cfg.edge_jump_rel)
     theta_noise = np.where(edge | ~np.isfinite(theta), 0.0, theta)
     sigma = axial_sigma_m(np.where(hit, z, 1.0), theta_noise, cfg)
-    noisy = z + sigma * rng.standard_normal(z.shape)
-    u_fly = rng.random(z.shape)
-    u_mix = rng.random(z.shape)
-    u_drop = rng.random(z.shape)
-    fly = edge & np.isfinite(other) & (u_fly < cfg.flying_prob)
-    noisy = np.where(fly, z + u_mix * (other - z), noisy)
+    noisy = z + sigma * rng.standard_normal(z.shape, dtype=np.float32)
+    # edge pixels only: flying (mix of both sides) or dropped, each from its own draw
+    ev, eu = np.nonzero(edge)
+    u_fly, u_mix, u_drop = rng.random((3, ev.size))
+    fly = np.zeros(z.shape, dtype=bool)
+    drop = np.zeros(z.shape, dtype=bool)
+    flies = np.isfinite(other[ev, eu]) & (u_fly < cfg.flying_prob)
+    fly[ev[flies], eu[flies]] = True
+    drop[ev[~flies], eu[~flies]] = u_drop[~flies] < cfg.edge_dropout_prob
+    mix = z[ev[flies], eu[flies]] + u_mix[flies] * (
+        other[ev[flies], eu[flies]] - z[ev[flies], eu[flies]]
+    )
+    noisy[ev[flies], eu[flies]] = mix
     fb = native_focal_baseline_px_m(intrinsics, cfg)
     measured = quantize_depth(np.where(hit, noisy, -1.0), fb, cfg.disparity_step_px)
     invalid = ~hit | (measured < cfg.min_range_m) | (measured > cfg.max_range_m)
     invalid |= ~edge & (np.nan_to_num(theta, nan=0.0) > math.radians(cfg.grazing_max_deg))
-    invalid |= edge & ~fly & (u_drop < cfg.edge_dropout_prob)
+    invalid |= drop
     if cfg.shadow and cfg.shadow_max_px > 0:
         disparity = np.where(hit, intrinsics.fx * cfg.baseline_m / np.where(hit, z, 1.0), 0.0)
         invalid |= shadow_mask(disparity, cfg.shadow_max_px) & hit

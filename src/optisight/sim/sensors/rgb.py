@@ -50,7 +50,7 @@ class RgbSensor:
             return rgb
         innovation = cfg.drift_sigma_log * float(self._rng.standard_normal())
         self._walk = cfg.drift_rho * self._walk + innovation
-        y = np.clip(rgb.astype(np.float64) * self.gain, 0.0, 255.0)
-        sigma = np.sqrt(cfg.shot_dn * y + cfg.read_sigma_dn**2)
-        out = y + sigma * self._rng.standard_normal(y.shape)
-        return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+        y = np.clip(rgb.astype(np.float32) * np.float32(self.gain), 0.0, 255.0)
+        sigma = np.sqrt(np.float32(cfg.shot_dn) * y + np.float32(cfg.read_sigma_dn**2))
+        y += sigma * self._rng.standard_normal(y.shape, dtype=np.float32)
+        return np.clip(np.rint(y), 0, 255).astype(np.uint8)
