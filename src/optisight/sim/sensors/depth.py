@@ -125,9 +125,9 @@ def shadow_mask(disparity_px: np.ndarray, max_px: int) -> np.ndarray:
 
     Pixel ``u`` is shadowed when a pixel ``u + k`` has a disparity at least ``k`` larger.
 
-    >>> d = np.array([[2.0, 2.0, 2.0, 2.0, 6.0, 6.0]])
+    >>> d = np.array([[2.0, 2.0, 2.0, 2.0, 2.0, 5.0, 5.0]])  # a 3 px disparity step
     >>> shadow_mask(d, 8).astype(int).tolist()
-    [[0, 1, 1, 1, 0, 0]]
+    [[0, 0, 1, 1, 1, 0, 0]]
     """
     out = np.zeros(disparity_px.shape, dtype=bool)
     w = disparity_px.shape[1]
