@@ -157,7 +157,7 @@ def apply_layer(cfg: RunConfig, layer: Mapping[str, Any], option: str) -> RunCon
     if not layer:
         return cfg
     check_keys(layer, option)
-    merged = _deep_merge(cfg.to_dict(), layer)
+    merged = _deep_merge(cfg.to_dict(), _expand_sensor_profile(layer, option))
     try:
         return draccus.decode(RunConfig, merged)  # type: ignore[no-any-return]
     except draccus.utils.DecodingError as exc:
@@ -167,6 +167,21 @@ def apply_layer(cfg: RunConfig, layer: Mapping[str, Any], option: str) -> RunCon
         raise ConfigError(f"{option}: {cause}") from None
     except (TypeError, ValueError) as exc:  # ConfigError from a __post_init__ check included
         raise ConfigError(f"{option}: {exc}") from None
+
+
+def _expand_sensor_profile(layer: Mapping[str, Any], option: str) -> Mapping[str, Any]:
+    """A profile name at ``sim_config.sensors`` (``--sensors realistic``, ``sensors: realistic``
+    in a file) becomes the profile's full settings, so later layers can change single fields."""
+    sim = layer.get("sim_config")
+    if not isinstance(sim, Mapping) or not isinstance(sim.get("sensors"), str):
+        return layer
+    from optisight.sim.sensors.config import SensorConfig
+
+    try:
+        profile = dataclasses.asdict(SensorConfig.profile(sim["sensors"]))
+    except ConfigError as exc:
+        raise ConfigError(f"{option}: sim_config.sensors: {exc}") from None
+    return {**layer, "sim_config": {**sim, "sensors": profile}}
 
 
 def dump_config(cfg: RunConfig) -> str:

@@ -55,6 +55,7 @@ FLAG_PATHS: dict[str, str] = {
     "height": "sim_config.height",
     "max_actions": "agent_config.max_actions",
     "habitat_gpu_device": "sim_config.habitat_gpu_device_id",
+    "sensors": "sim_config.sensors",
 }
 """Convenience flag (argparse dest) -> the RunConfig path it sets."""
 
@@ -192,6 +193,13 @@ def add_agent_options(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="--sim habitat: CUDA device of the EGL renderer (default "
         f"{d.sim_config.habitat_gpu_device_id}: let EGL choose; works headless without a GPU)",
+    )
+    g.add_argument(
+        "--sensors",
+        choices=("ideal", "realistic"),
+        default=None,
+        help="sensor profile: ideal (default, exact) or realistic (noisy RGB-D, glass/mirror "
+        "depth, noisy motion and odometry); tune it with --set sim_config.sensors.depth.<field>=",
     )
 
 

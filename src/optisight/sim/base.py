@@ -8,9 +8,10 @@ executes one :class:`~optisight.types.Action`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
+from optisight.sim.sensors.config import SensorConfig
 from optisight.types import Observation, Pose, StepResult
 
 if TYPE_CHECKING:
@@ -44,6 +45,9 @@ class SimConfig:
         habitat_gpu_device_id: Habitat-Sim only: the CUDA device its EGL renderer uses; ``-1``
             (the default) selects no CUDA device and lets EGL pick one, which also works on a
             headless machine without a GPU (Mesa llvmpipe). Other backends ignore it.
+        sensors: Sensor models (:class:`~optisight.sim.sensors.config.SensorConfig`); the
+            default ``ideal`` profile renders exactly and reports the exact pose. A profile
+            name (``"realistic"``) or a dict (as ``asdict`` writes it) is accepted too.
     """
 
     width: int = 640
@@ -65,9 +69,13 @@ class SimConfig:
     shadows: bool = False
     max_steps: int = 0
     habitat_gpu_device_id: int = -1
+    sensors: SensorConfig = field(default_factory=SensorConfig)
 
     def __post_init__(self) -> None:
         from optisight.errors import ConfigError
+
+        if not isinstance(self.sensors, SensorConfig):
+            object.__setattr__(self, "sensors", SensorConfig.coerce(self.sensors))
 
         if self.width < 16 or self.height < 16:
             raise ConfigError(f"image size must be at least 16x16, got {self.width}x{self.height}")
@@ -112,7 +120,8 @@ class Simulator(Protocol):
 
     @property
     def pose(self) -> Pose:
-        """The robot's current pose."""
+        """The robot's TRUE pose (for the oracle and the metrics; the observation carries the
+        agent's odometry estimate, which differs under a noisy motion model)."""
         ...
 
     @property
