@@ -25,7 +25,12 @@ from optisight.cli.conventions import (
     add_strict_option,
     strict_code,
 )
-from optisight.cli.options import add_agent_options, print_config_if_asked, run_config_from_args
+from optisight.cli.options import (
+    add_agent_options,
+    print_config_if_asked,
+    resolve_config,
+    scenario_defaults,
+)
 from optisight.errors import ConfigError
 
 
@@ -77,11 +82,6 @@ def _eval(args: argparse.Namespace) -> int:
     from optisight.scenarios.loading import load_scenario_dir, resolve_scenarios
     from optisight.scenarios.suites import get_suite
 
-    cfg = run_config_from_args(args)
-    if print_config_if_asked(args, cfg):
-        return 0
-    if args.out is None:
-        raise ConfigError("eval needs --out DIR")
     anywhere = args.allow_any_path
     if args.scenario_dir is not None and args.scenario:
         raise ConfigError("give --scenario or --scenario-dir, not both")
@@ -91,6 +91,13 @@ def _eval(args: argparse.Namespace) -> int:
         scenarios = resolve_scenarios(args.scenario, allow_outside_root=anywhere)
     else:
         scenarios = get_suite(args.suite)
+    resolved = resolve_config(args)
+    base = None if resolved.recorded else scenario_defaults(scenarios)
+    cfg = resolved.config if base is None else resolve_config(args, base).config
+    if print_config_if_asked(args, cfg):
+        return 0
+    if args.out is None:
+        raise ConfigError("eval needs --out DIR")
     suite_name = args.scenario_dir.name if args.scenario_dir is not None else args.suite
     hook = None
     if not args.no_artefacts:

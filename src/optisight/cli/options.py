@@ -248,6 +248,30 @@ def resolve_config(args: argparse.Namespace, base: RunConfig | None = None) -> R
     return Resolved(cfg, recorded)
 
 
+def scenario_defaults(scenarios: Iterable[Any]) -> RunConfig | None:
+    """The defaults the scenarios ask for (their ``default_sensors`` profile) as a base config
+    below every layer, or ``None`` when they ask for nothing beyond the defaults.
+
+    Raises:
+        ConfigError: The scenarios ask for different profiles (choose one with ``--sensors``).
+    """
+    from dataclasses import replace
+
+    from optisight.sim.sensors.config import SensorConfig
+
+    profiles = sorted({getattr(s, "default_sensors", "ideal") for s in scenarios})
+    if profiles in ([], ["ideal"]):
+        return None
+    if len(profiles) > 1:
+        raise ConfigError(
+            f"the scenarios are meant for different sensor profiles {profiles}; "
+            "choose one with --sensors"
+        )
+    base = RunConfig()
+    sensors = SensorConfig.profile(profiles[0])
+    return replace(base, sim_config=replace(base.sim_config, sensors=sensors))
+
+
 def print_config_if_asked(args: argparse.Namespace, cfg: RunConfig) -> bool:
     """Print ``cfg`` as YAML when ``--print-config`` was given; True if it was."""
     if not getattr(args, "print_config", False):

@@ -25,7 +25,12 @@ from optisight.cli.conventions import (
     add_strict_option,
     strict_code,
 )
-from optisight.cli.options import add_agent_options, print_config_if_asked, resolve_config
+from optisight.cli.options import (
+    add_agent_options,
+    print_config_if_asked,
+    resolve_config,
+    scenario_defaults,
+)
 from optisight.errors import ConfigError
 from optisight.server.settings import DEFAULT_DETECTOR, DEFAULT_SEGMENTER
 
@@ -93,6 +98,9 @@ def _run(args: argparse.Namespace) -> int:
     if scenario_ref is None or args.out is None:
         raise ConfigError("run needs --scenario ID (or --config DIR/metrics.json) and --out DIR")
     scenario = load_scenario(scenario_ref, args.allow_any_path)
+    base = None if resolved.recorded else scenario_defaults([scenario])
+    if base is not None:  # the scenario's own defaults lie below every explicit setting
+        cfg = resolve_config(args, base).config
     video = VideoRecorder() if args.video else None
     progress = None if args.no_progress else RunProgress()
 

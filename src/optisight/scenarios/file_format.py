@@ -199,6 +199,7 @@ class ScenarioFile(_Model):
     start_jitter_deg: float | None = Field(default=None, ge=0.0, le=180.0)
     start_tilt_deg: float = Field(default=0.0, ge=-90.0, le=90.0)
     start_from_scene: bool = False
+    default_sensors: str = Field(default="ideal", min_length=1)
     step_budget: int = Field(default=500, gt=0)
     seeds: tuple[int, ...] = Field(default=tuple(range(10)), min_length=1)
     success: SuccessSpec = ExitMarginSuccess()

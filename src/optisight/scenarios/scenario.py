@@ -84,6 +84,8 @@ class Scenario:
         start_from_scene: Take the start pose from the scene's ``start`` field (drawn per seed
             by a procedural generator) instead of perturbing ``start``; ``start`` is then only
             a placeholder.
+        default_sensors: The sensor profile the scenario is meant to be run with (``ideal``,
+            ``realistic``); the CLI takes it as the default, below every explicit setting.
     """
 
     id: str
@@ -101,6 +103,7 @@ class Scenario:
     description: str = ""
     source: Path | None = field(default=None, compare=False)
     start_from_scene: bool = False
+    default_sensors: str = "ideal"
 
     def __post_init__(self) -> None:
         if not SCENARIO_ID_RE.match(self.id):
@@ -214,6 +217,7 @@ class Scenario:
             start_jitter_deg=self.start_jitter_deg,
             start_tilt_deg=self.start_tilt_deg,
             start_from_scene=self.start_from_scene,
+            default_sensors=self.default_sensors,
             step_budget=self.step_budget,
             seeds=self.seeds,
             success=self.success,
@@ -235,6 +239,7 @@ def scenario_from_file(data: ScenarioFile, source: Path | None = None) -> Scenar
         start_jitter_deg=default_deg if data.start_jitter_deg is None else data.start_jitter_deg,
         start_tilt_deg=data.start_tilt_deg,
         start_from_scene=data.start_from_scene,
+        default_sensors=data.default_sensors,
         instruction=data.instruction,
         seeds=tuple(data.seeds),
         step_budget=data.step_budget,

@@ -43,3 +43,19 @@ def test_profile_names_work_in_every_layer_and_single_fields_stay_settable(tmp_p
     assert resolve("--config", str(config)) == SensorConfig.profile("realistic")
     with pytest.raises(Exception, match="unknown sensor profile 'sonar'"):
         resolve("--set", "sim_config.sensors=sonar")
+
+
+def test_scenarios_meant_for_realistic_sensing_make_it_the_default() -> None:
+    from optisight.cli.options import resolve_config, scenario_defaults
+    from optisight.scenarios.suites import get_suite
+
+    homes, paper = get_suite("house-smoke"), get_suite("paper24")
+    assert {s.default_sensors for s in homes} == {"realistic"}
+    assert scenario_defaults(paper) is None
+    base = scenario_defaults(homes)
+    assert base is not None
+    assert resolve_config(_parse(), base).config.sim_config.sensors.name == "realistic"
+    explicit = resolve_config(_parse("--sensors", "ideal"), base).config.sim_config.sensors
+    assert explicit == SensorConfig()  # an explicit setting wins over the scenarios' default
+    with pytest.raises(Exception, match="different sensor profiles"):
+        scenario_defaults([*homes, *paper])

@@ -147,6 +147,7 @@ def home_scenario(recipe: HomeRecipe, scenario_id: str, step_budget: int = 600) 
         step_budget=step_budget,
         description=recipe.description,
         start_from_scene=True,
+        default_sensors=DEFAULT_SENSORS,
     )
 
 
