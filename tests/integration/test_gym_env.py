@@ -105,7 +105,7 @@ def test_oracle_grounder_needs_the_segmentation_pass() -> None:
 
 
 def test_bad_arguments_say_what_to_change() -> None:
-    with pytest.raises(ConfigError, match="valid profiles: ideal"):
+    with pytest.raises(ConfigError, match="unknown sensor profile 'fancy'; valid: .*realistic"):
         ExitRoomEnv(suite="smoke", sensors="fancy")
     with pytest.raises(ConfigError, match="exactly one of suite"):
         ExitRoomEnv(suite="smoke", scenario="smoke-turn-around-v1")
@@ -178,3 +178,13 @@ def test_agent_through_the_env_matches_optisight_run(tmp_path: Path) -> None:
         m.pop("execution_time_wall_s")
     assert in_env == ran
     assert ran["total_steps"] > 10 and ran["reasoner_requests"] >= 1
+
+
+def test_sensor_profiles_default_to_the_scenarios_own() -> None:
+    homes = ExitRoomEnv(suite="house-smoke")
+    assert homes.sim_config.sensors.name == "realistic"
+    homes.close()
+    paper = ExitRoomEnv(suite="smoke", sensors="realistic")
+    assert paper.sim_config.sensors.depth.enabled and paper.sim_config.sensors.motion.enabled
+    paper.close()
+    assert ExitRoomEnv(suite="smoke").sim_config.sensors.name == "ideal"

@@ -257,18 +257,14 @@ def scenario_defaults(scenarios: Iterable[Any]) -> RunConfig | None:
     """
     from dataclasses import replace
 
+    from optisight.scenarios.scenario import default_sensor_profile
     from optisight.sim.sensors.config import SensorConfig
 
-    profiles = sorted({getattr(s, "default_sensors", "ideal") for s in scenarios})
-    if profiles in ([], ["ideal"]):
+    profile = default_sensor_profile(list(scenarios))
+    if profile == "ideal":
         return None
-    if len(profiles) > 1:
-        raise ConfigError(
-            f"the scenarios are meant for different sensor profiles {profiles}; "
-            "choose one with --sensors"
-        )
     base = RunConfig()
-    sensors = SensorConfig.profile(profiles[0])
+    sensors = SensorConfig.profile(profile)
     return replace(base, sim_config=replace(base.sim_config, sensors=sensors))
 
 

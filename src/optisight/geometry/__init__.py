@@ -2,18 +2,17 @@
 
 from optisight.geometry.camera import (
     T_world_camera_from_pose,
-    base_to_world,
     bearing_in_base,
     bearing_of_pixel,
     bearing_of_point,
+    depth_points_world,
     invert_transform,
-    pixel_ray,
+    pixel_grid,
     pixel_to_world,
     project,
     transform_points,
     unproject,
-    unproject_depth,
-    world_to_base,
+    world_rays,
     world_to_pixel,
     wrap_angle,
 )
@@ -21,12 +20,12 @@ from optisight.geometry.polygon import point_in_polygon, points_in_polygon, poly
 
 __all__ = [
     "T_world_camera_from_pose",
-    "base_to_world",
     "bearing_in_base",
     "bearing_of_pixel",
     "bearing_of_point",
+    "depth_points_world",
     "invert_transform",
-    "pixel_ray",
+    "pixel_grid",
     "pixel_to_world",
     "point_in_polygon",
     "points_in_polygon",
@@ -34,8 +33,7 @@ __all__ = [
     "project",
     "transform_points",
     "unproject",
-    "unproject_depth",
-    "world_to_base",
+    "world_rays",
     "world_to_pixel",
     "wrap_angle",
 ]

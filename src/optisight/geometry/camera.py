@@ -16,6 +16,7 @@ own horizontal frame (positive left, counter-clockwise), independent of the came
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -103,22 +104,6 @@ def unproject(intrinsics: CameraIntrinsics, uv: np.ndarray, depth_m: np.ndarray)
     return np.stack([x, y, z], axis=-1)
 
 
-def unproject_depth(
-    intrinsics: CameraIntrinsics, depth_m: np.ndarray, stride: int = 1
-) -> tuple[np.ndarray, np.ndarray]:
-    """Lift a whole depth image (optionally subsampled) into the camera frame.
-
-    Returns:
-        ``(points, valid)``: ``(h, w, 3)`` camera-frame points and an ``(h, w)`` mask of finite,
-        positive depths, where ``h, w`` are the subsampled sizes.
-    """
-    d = np.asarray(depth_m)[::stride, ::stride]
-    vs, us = np.mgrid[0 : depth_m.shape[0] : stride, 0 : depth_m.shape[1] : stride]
-    valid = np.isfinite(d) & (d > 0)
-    pts = unproject(intrinsics, np.stack([us, vs], axis=-1), np.where(valid, d, 0.0))
-    return pts, valid
-
-
 def project(
     intrinsics: CameraIntrinsics, p_camera: np.ndarray, min_depth_m: float = 1e-6
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -150,12 +135,6 @@ def pixel_to_world(
 ) -> np.ndarray:
     """Lift pixels with z-depth into the world frame."""
     return transform_points(T_world_camera, unproject(intrinsics, uv, depth_m))
-
-
-def pixel_ray(intrinsics: CameraIntrinsics, uv: np.ndarray) -> np.ndarray:
-    """Unit viewing rays of pixels in the camera frame, ``(..., 3)``."""
-    r = unproject(intrinsics, uv, np.ones(np.shape(uv)[:-1]))
-    return r / np.linalg.norm(r, axis=-1, keepdims=True)
 
 
 def bearing_of_point(p_camera: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -193,23 +172,6 @@ def bearing_in_base(pose: Pose, p_world: np.ndarray) -> np.ndarray:
     return (ang + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def world_to_base(pose: Pose, xy_world: np.ndarray) -> np.ndarray:
-    """World floor points ``(..., 2)`` into the robot frame (X forward, Y left)."""
-    d = np.asarray(xy_world, dtype=float) - pose.xy
-    c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
-    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
-
-
-def base_to_world(pose: Pose, xy_base: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`world_to_base`."""
-    b = np.asarray(xy_base, dtype=float)
-    c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
-    return np.stack(
-        [pose.x_m + c * b[..., 0] - s * b[..., 1], pose.y_m + s * b[..., 0] + c * b[..., 1]],
-        axis=-1,
-    )
-
-
 def wrap_angle(angle_rad: float | np.ndarray) -> float | np.ndarray:
     """Wrap to ``[-pi, pi)``.
 
@@ -217,3 +179,71 @@ def wrap_angle(angle_rad: float | np.ndarray) -> float | np.ndarray:
     -1.570796
     """
     return (angle_rad + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def pixel_grid(intrinsics: CameraIntrinsics, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel coordinates ``(us, vs)`` of a (subsampled) image, each ``(h, w)`` float."""
+    vs, us = np.mgrid[0 : intrinsics.height : stride, 0 : intrinsics.width : stride]
+    return us.astype(float), vs.astype(float)
+
+
+def world_rays(
+    intrinsics: CameraIntrinsics, T_world_camera: np.ndarray, us: np.ndarray, vs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame viewing rays of pixels, scaled so that the ray parameter is z-depth.
+
+    A pixel with z-depth ``d`` lifts to ``origin + d * dir``: the world point of
+    :func:`pixel_to_world`, as rays, for tests against planes and for whole images.
+
+    Returns:
+        ``(origin_world (3,), dir_world (..., 3))``.
+    """
+    d_cam = np.stack(
+        [
+            (us - intrinsics.cx) / intrinsics.fx,
+            (vs - intrinsics.cy) / intrinsics.fy,
+            np.ones_like(us),
+        ],
+        axis=-1,
+    )
+    return T_world_camera[:3, 3].copy(), d_cam @ T_world_camera[:3, :3].T
+
+
+@functools.lru_cache(maxsize=16)
+def _normalized_rays(intrinsics: CameraIntrinsics, stride: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(x/z, y/z)`` of the subsampled pixel grid, cached per camera and stride."""
+    us = np.arange(0, intrinsics.width, stride, dtype=np.float64)
+    vs = np.arange(0, intrinsics.height, stride, dtype=np.float64)
+    rx = (us - intrinsics.cx) / intrinsics.fx
+    ry = (vs - intrinsics.cy) / intrinsics.fy
+    rx_grid, ry_grid = np.meshgrid(rx, ry)
+    rx_grid.setflags(write=False)
+    ry_grid.setflags(write=False)
+    return rx_grid, ry_grid
+
+
+def depth_points_world(
+    depth_m: np.ndarray,
+    intrinsics: CameraIntrinsics,
+    T_world_camera: np.ndarray,
+    stride: int = 1,
+    keep: np.ndarray | None = None,
+) -> np.ndarray:
+    """World points ``(K, 3)`` of the finite, positive depth samples of every ``stride``-th
+    pixel (and, with ``keep``, only where that strided ``(h, w)`` mask is True).
+
+    The transform of :func:`pixel_to_world`, written out per component for whole images: a
+    ``(K, 3) @ (3, 3)`` matmul is many times slower for large ``K``.
+    """
+    d = np.asarray(depth_m)[::stride, ::stride]
+    rx, ry = _normalized_rays(intrinsics, stride)
+    valid = np.isfinite(d) & (d > 0)
+    if keep is not None:
+        valid &= keep
+    z = d[valid].astype(np.float64)
+    x, y = rx[valid] * z, ry[valid] * z
+    T = np.asarray(T_world_camera, dtype=np.float64)
+    out = np.empty((z.size, 3))
+    for row in range(3):
+        out[:, row] = T[row, 0] * x + T[row, 1] * y + T[row, 2] * z + T[row, 3]
+    return out

@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import fields, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -29,8 +29,9 @@ from optisight.gym.spaces import (
     observation_space,
     to_gym_observation,
 )
-from optisight.scenarios.scenario import Scenario
+from optisight.scenarios.scenario import Scenario, default_sensor_profile
 from optisight.sim.base import SimConfig, Simulator
+from optisight.sim.sensors.config import SensorConfig
 from optisight.types import ActionKind, Observation, StepResult
 
 log = logging.getLogger(__name__)
@@ -39,26 +40,13 @@ DEFAULT_SIM_CONFIG = replace(EVAL_SIM_CONFIG, render_segmentation=False)
 """The evaluation's 320x240 camera, without the ground-truth segmentation pass (faster; pass
 ``render_segmentation=True`` for an agent with the ``sim-semantic`` oracle grounder)."""
 
-SENSOR_PROFILES: tuple[str, ...] = ("ideal",)
-"""Sensor profiles this build's simulator offers when its config has no ``sensors`` field."""
-
-
 def sim_config_with_sensors(config: SimConfig, sensors: str) -> SimConfig:
-    """``config`` with the sensor profile ``sensors`` applied.
-
-    When :class:`~optisight.sim.base.SimConfig` has a ``sensors`` field, the profile is passed
-    through (the config validates it); otherwise only ``ideal`` (exact sensors) exists.
+    """``config`` with the sensor profile ``sensors`` (``ideal`` or ``realistic``).
 
     Raises:
-        ConfigError: The profile is not offered; the message lists the valid ones.
+        ConfigError: An unknown profile; the message lists the valid ones.
     """
-    if any(f.name == "sensors" for f in fields(config)):
-        return replace(config, sensors=sensors)  # type: ignore[call-arg]
-    if sensors not in SENSOR_PROFILES:
-        raise ConfigError(
-            f"unknown sensor profile {sensors!r}; valid profiles: {', '.join(SENSOR_PROFILES)}"
-        )
-    return config
+    return replace(config, sensors=SensorConfig.profile(sensors))
 
 
 def resolve_scenarios(suite: str | None, scenario: Any) -> list[Scenario]:
@@ -88,7 +76,8 @@ class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
         suite: Draw each episode's scenario from this suite (``paper24``, ``smoke`` ...);
             ``paper24`` when neither ``suite`` nor ``scenario`` is given.
         scenario: Or use one scenario: a :class:`Scenario`, an id or a scenario file path.
-        sensors: Sensor profile (``ideal``; more where the simulator offers them).
+        sensors: Sensor profile (``ideal`` or ``realistic``); ``None`` takes the scenarios'
+            own default (``realistic`` for the house suites, ``ideal`` for paper24).
         sim: Simulator backend name.
         sim_config: Robot/camera settings (default :data:`DEFAULT_SIM_CONFIG`).
         reward: Reward weights (see :mod:`optisight.gym.reward`).
@@ -107,7 +96,7 @@ class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
         self,
         suite: str | None = None,
         scenario: Any = None,
-        sensors: str = "ideal",
+        sensors: str | None = None,
         sim: str = "mujoco",
         sim_config: SimConfig | None = None,
         reward: RewardConfig | None = None,
@@ -122,7 +111,8 @@ class ExitRoomEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
             raise ConfigError(f"max_steps must be positive, got {max_steps}")
         self.scenarios = resolve_scenarios(suite, scenario)
         self.sim_name = sim
-        self.sim_config = sim_config_with_sensors(sim_config or DEFAULT_SIM_CONFIG, sensors)
+        profile = sensors or default_sensor_profile(self.scenarios)
+        self.sim_config = sim_config_with_sensors(sim_config or DEFAULT_SIM_CONFIG, profile)
         self.reward_config = reward or RewardConfig()
         self.max_steps = max_steps
         self.render_mode = render_mode

@@ -18,12 +18,12 @@ hit, and the floor hidden under the camera's field of view stays unknown.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from optisight.geometry.camera import depth_points_world
 from optisight.mapping.config import ObstacleMapConfig
 from optisight.types import CameraIntrinsics
 
@@ -49,19 +49,6 @@ class FrameEvidence:
     height_idx: np.ndarray
     height_z_m: np.ndarray
     points_used: int
-
-
-@functools.lru_cache(maxsize=16)
-def _normalized_rays(intrinsics: CameraIntrinsics, stride: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(x/z, y/z)`` of the subsampled pixel grid, cached per camera and stride."""
-    us = np.arange(0, intrinsics.width, stride, dtype=np.float64)
-    vs = np.arange(0, intrinsics.height, stride, dtype=np.float64)
-    rx = (us - intrinsics.cx) / intrinsics.fx
-    ry = (vs - intrinsics.cy) / intrinsics.fy
-    rx_grid, ry_grid = np.meshgrid(rx, ry)
-    rx_grid.setflags(write=False)
-    ry_grid.setflags(write=False)
-    return rx_grid, ry_grid
 
 
 def flying_pixels(depth_m: np.ndarray, jump_rel: float) -> np.ndarray:
@@ -102,22 +89,11 @@ def lift_depth(
     """World points ``(K, 3)`` of the finite, positive depth samples (every ``stride`` pixel),
     flying pixels (see :func:`flying_pixels`) left out when ``flying_jump_rel > 0``.
 
-    The same transform as :func:`optisight.geometry.camera.transform_points` applied to
-    :func:`~optisight.geometry.camera.unproject` of the strided pixels, written out per
-    component: a ``(K, 3) @ (3, 3)`` matmul is many times slower for large ``K`` here.
     """
-    d = np.asarray(depth_m)[::stride, ::stride]
-    rx, ry = _normalized_rays(intrinsics, stride)
-    valid = np.isfinite(d) & (d > 0)
+    keep = None
     if flying_jump_rel > 0:
-        valid &= ~flying_pixels(depth_m, flying_jump_rel)[::stride, ::stride]
-    z = d[valid].astype(np.float64)
-    x, y = rx[valid] * z, ry[valid] * z
-    T = np.asarray(T_world_camera, dtype=np.float64)
-    out = np.empty((z.size, 3))
-    for row in range(3):
-        out[:, row] = T[row, 0] * x + T[row, 1] * y + T[row, 2] * z + T[row, 3]
-    return out
+        keep = ~flying_pixels(depth_m, flying_jump_rel)[::stride, ::stride]
+    return depth_points_world(depth_m, intrinsics, T_world_camera, stride, keep)
 
 
 def frame_evidence(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from optisight.perception.masks import pixel_grid, world_rays
+from optisight.geometry.camera import pixel_grid, world_rays
 from optisight.perception.planes import WallLine
 from optisight.types import Observation
 

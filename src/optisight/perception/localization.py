@@ -29,9 +29,10 @@ from typing import Any
 import numpy as np
 
 from optisight.errors import ConfigError, PerceptionError
+from optisight.geometry.camera import pixel_grid, world_rays
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.fusion import FusionConfig, fuse_door_targets
-from optisight.perception.masks import boundary_band, pixel_grid, world_rays
+from optisight.perception.masks import boundary_band
 from optisight.perception.planes import WallLine, fit_wall_line
 from optisight.types import Detection, Observation
 

@@ -9,8 +9,6 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from optisight.types import CameraIntrinsics
-
 
 def box_from_mask(mask: np.ndarray) -> tuple[float, float, float, float] | None:
     """The tight pixel box ``(x_min, y_min, x_max, y_max)`` of a boolean mask.
@@ -55,32 +53,6 @@ def morph_signed(mask: np.ndarray, pixels: int) -> np.ndarray:
     return ndimage.binary_erosion(mask, structure, iterations=-pixels)
 
 
-def pixel_grid(intrinsics: CameraIntrinsics, stride: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Pixel coordinates ``(us, vs)`` of a (subsampled) image, each ``(h, w)`` float."""
-    vs, us = np.mgrid[0 : intrinsics.height : stride, 0 : intrinsics.width : stride]
-    return us.astype(float), vs.astype(float)
-
-
-def world_rays(
-    intrinsics: CameraIntrinsics, T_world_camera: np.ndarray, us: np.ndarray, vs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """World-frame viewing rays of pixels, scaled so that the ray parameter is z-depth.
-
-    Returns:
-        ``(origin_world (3,), dir_world (..., 3))``: a point at z-depth ``t`` metres along the
-        pixel's ray is ``origin + t * dir``.
-    """
-    d_cam = np.stack(
-        [
-            (us - intrinsics.cx) / intrinsics.fx,
-            (vs - intrinsics.cy) / intrinsics.fy,
-            np.ones_like(us),
-        ],
-        axis=-1,
-    )
-    return T_world_camera[:3, 3].copy(), d_cam @ T_world_camera[:3, :3].T
-
-
 def quad_ray_hits(
     corners_world: np.ndarray, origin_world: np.ndarray, dir_world: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -90,7 +62,8 @@ def quad_ray_hits(
         corners_world: ``(4, 3)`` corners in order bottom-left, bottom-right, top-right,
             top-left.
         origin_world: ``(3,)`` ray origin (the optical centre).
-        dir_world: ``(..., 3)`` ray directions scaled to z-depth (see :func:`world_rays`).
+        dir_world: ``(..., 3)`` ray directions scaled to z-depth
+            (see :func:`optisight.geometry.camera.world_rays`).
 
     Returns:
         ``(inside, t)``: a ``(...)`` flag for rays that cross the rectangle in front of the

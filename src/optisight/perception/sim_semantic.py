@@ -25,12 +25,11 @@ from typing import Any
 import numpy as np
 
 from optisight.errors import ConfigError, PerceptionError
+from optisight.geometry.camera import pixel_grid, world_rays
 from optisight.perception.masks import (
     box_from_mask,
     morph_signed,
-    pixel_grid,
     quad_ray_hits,
-    world_rays,
 )
 from optisight.perception.vocabulary import label_matches, prompt_classes
 from optisight.types import Detection, GroundTruth, Observation, OpeningTruth, SemanticClass

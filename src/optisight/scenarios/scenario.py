@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from optisight.errors import SceneSpecError
+from optisight.errors import ConfigError, SceneSpecError
 from optisight.geometry.camera import wrap_angle
 from optisight.scenarios.file_format import (
     SCENARIO_ID_RE,
@@ -282,3 +282,18 @@ def _home_scene_cached(recipe: HomeRecipe, scenario_id: str, seed: int) -> Scene
     from optisight.scenarios.homes.generate import generate_home
 
     return generate_home(recipe, episode_rng(scenario_id, seed, "scene"))
+
+
+def default_sensor_profile(scenarios: Any) -> str:
+    """The sensor profile a set of scenarios is meant for (their common ``default_sensors``).
+
+    Raises:
+        ConfigError: They name different profiles (the caller must choose one).
+    """
+    profiles = sorted({s.default_sensors for s in scenarios}) or ["ideal"]
+    if len(profiles) > 1:
+        raise ConfigError(
+            f"the scenarios are meant for different sensor profiles {profiles}; "
+            "choose one with --sensors"
+        )
+    return profiles[0]

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from optisight.geometry.camera import transform_points, unproject_depth
+from optisight.geometry.camera import pixel_grid, world_rays
 from optisight.types import Detection, Observation
 
 POINT_STRIDE_PX = 4
@@ -90,11 +90,11 @@ def log_camera_3d(rr: Any, rec: Any, obs: Observation) -> None:
         ),
     )
     rec.log("world/camera/image", rr.Image(obs.rgb).compress(jpeg_quality=JPEG_QUALITY))
-    pts, valid = unproject_depth(k, obs.depth_m, stride=POINT_STRIDE_PX)
-    sub_depth_m = np.asarray(obs.depth_m)[::POINT_STRIDE_PX, ::POINT_STRIDE_PX]
-    near = valid & (sub_depth_m < MAX_POINT_DEPTH_M)
+    origin, rays = world_rays(k, T, *pixel_grid(k, POINT_STRIDE_PX))
+    sub_depth_m = np.asarray(obs.depth_m, dtype=float)[::POINT_STRIDE_PX, ::POINT_STRIDE_PX]
+    near = np.isfinite(sub_depth_m) & (sub_depth_m > 0) & (sub_depth_m < MAX_POINT_DEPTH_M)
     colours = obs.rgb[::POINT_STRIDE_PX, ::POINT_STRIDE_PX][near]
-    world = transform_points(T, pts[near].reshape(-1, 3))
+    world = origin + sub_depth_m[near][:, None] * rays[near]
     rec.log("world/points", rr.Points3D(world, colors=colours, radii=0.015))
 
 

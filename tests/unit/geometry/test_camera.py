@@ -9,15 +9,16 @@ import pytest
 
 from optisight.geometry import (
     T_world_camera_from_pose,
-    base_to_world,
     bearing_in_base,
     bearing_of_pixel,
     bearing_of_point,
+    depth_points_world,
     invert_transform,
+    pixel_grid,
     pixel_to_world,
     project,
     unproject,
-    world_to_base,
+    world_rays,
     world_to_pixel,
 )
 from optisight.types import CameraIntrinsics, Pose
@@ -75,7 +76,9 @@ def test_bearing_of_a_known_world_point_is_exact() -> None:
     pose = Pose(2.0, 1.0, math.radians(30.0))
     T = T_world_camera_from_pose(pose, 1.25)
     # A point 3 m ahead and 1 m to the robot's right, at camera height.
-    target = np.array([*base_to_world(pose, np.array([3.0, -1.0])), 1.25])
+    c, s_ = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
+    ahead, left = 3.0, -1.0
+    target = np.array([pose.x_m + c * ahead - s_ * left, pose.y_m + s_ * ahead + c * left, 1.25])
     p_cam = invert_transform(T)[:3, :3] @ target + invert_transform(T)[:3, 3]
     theta, alpha = bearing_of_point(p_cam)
     assert float(theta) == pytest.approx(math.atan2(1.0, 3.0), abs=1e-12)  # right is positive
@@ -101,7 +104,21 @@ def test_elevation_of_a_point_above_the_axis_is_positive() -> None:
     assert math.degrees(float(alpha)) == pytest.approx(45.0)
 
 
-def test_base_frame_round_trip() -> None:
-    pose = Pose(-1.0, 4.0, 2.0)
-    pts = np.random.default_rng(2).normal(size=(50, 2))
-    assert np.allclose(base_to_world(pose, world_to_base(pose, pts)), pts)
+def test_whole_image_lifting_agrees_with_pixel_to_world() -> None:
+    rng = np.random.default_rng(3)
+    T = T_world_camera_from_pose(Pose(0.4, -2.0, 1.1), 1.25, math.radians(-40.0))
+    small = CameraIntrinsics.from_hfov(79.0, 64, 48)
+    depth = rng.uniform(0.3, 6.0, size=(48, 64)).astype(np.float32)
+    depth[4, 6], depth[8, 2] = np.inf, 0.0  # no hit, invalid: never lifted
+    us, vs = pixel_grid(small, stride=2)
+    expected = pixel_to_world(small, T, np.stack([us, vs], axis=-1), depth[::2, ::2])
+    valid = np.isfinite(depth[::2, ::2]) & (depth[::2, ::2] > 0)
+    origin, rays = world_rays(small, T, us, vs)
+    lifted = origin + depth[::2, ::2, None] * rays
+    assert np.allclose(lifted[valid], expected[valid], atol=1e-9)
+    points = depth_points_world(depth, small, T, stride=2)
+    assert points.shape == (int(valid.sum()), 3) == (24 * 32 - 2, 3)
+    assert np.allclose(points, expected[valid], atol=1e-9)
+    keep = np.zeros_like(valid)
+    keep[0, :3] = True
+    assert np.allclose(depth_points_world(depth, small, T, stride=2, keep=keep), expected[0, :3])
