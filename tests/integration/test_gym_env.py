@@ -105,7 +105,7 @@ def test_oracle_grounder_needs_the_segmentation_pass() -> None:
 
 
 def test_bad_arguments_say_what_to_change() -> None:
-    with pytest.raises(ConfigError, match="unknown sensor profile 'fancy'; valid: .*realistic"):
+    with pytest.raises(ConfigError, match=r"unknown sensor profile 'fancy'; valid: .*realistic"):
         ExitRoomEnv(suite="smoke", sensors="fancy")
     with pytest.raises(ConfigError, match="exactly one of suite"):
         ExitRoomEnv(suite="smoke", scenario="smoke-turn-around-v1")
