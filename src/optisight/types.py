@@ -290,6 +290,74 @@ class Detection:
         return ((x0 + x1) / 2.0, (y0 + y1) / 2.0)
 
 
+MARK_KINDS: tuple[str, ...] = (
+    "doorway",
+    "closet_door",
+    "door_painting",
+    "mirror",
+    "window",
+    "glass",
+    "opening",
+)
+"""What perception thinks a marked candidate is (``opening``: a door-like region, unclassified)."""
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A numbered candidate drawn on the image the reasoner sees (set-of-marks prompting).
+
+    Attributes:
+        id: The number drawn on the image, ``>= 1`` (0 means "none" in a reply).
+        kind: What perception thinks it is, one of :data:`MARK_KINDS`.
+        box_xyxy: Pixel box ``(x_min, y_min, x_max, y_max)`` in the observation's image.
+        facts: JSON-ready measurements in named units, e.g. ``width_m``, ``distance_m``,
+            ``depth_beyond_m`` (free depth seen past the opening's plane), ``dead_end_seen``.
+        score: Perception's confidence in ``[0, 1]``.
+        source: The grounder that proposed it.
+    """
+
+    id: int
+    kind: str
+    box_xyxy: tuple[float, float, float, float]
+    facts: dict[str, Any] = field(default_factory=dict)
+    score: float = 0.0
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if int(self.id) < 1:
+            raise ValueError(f"Mark.id must be >= 1 (0 means none), got {self.id}")
+        if self.kind not in MARK_KINDS:
+            raise ValueError(f"Mark.kind must be one of {', '.join(MARK_KINDS)}, got {self.kind!r}")
+        x0, y0, x1, y1 = (float(v) for v in self.box_xyxy)
+        if not (x0 < x1 and y0 < y1):
+            raise ValueError(f"Mark.box_xyxy needs x0 < x1 and y0 < y1, got {self.box_xyxy}")
+        object.__setattr__(self, "id", int(self.id))
+        object.__setattr__(self, "box_xyxy", (x0, y0, x1, y1))
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        return {
+            "id": self.id,
+            "kind": self.kind,
+            "box_xyxy": list(self.box_xyxy),
+            "facts": dict(self.facts),
+            "score": self.score,
+            "source": self.source,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Mark:
+        """The inverse of :meth:`to_dict`."""
+        return cls(
+            int(d["id"]),
+            str(d["kind"]),
+            tuple(d["box_xyxy"]),  # type: ignore[arg-type]
+            dict(d.get("facts", {})),
+            float(d.get("score", 0.0)),
+            str(d.get("source", "")),
+        )
+
+
 class ActionKind(str, enum.Enum):
     """The discrete action set every simulator accepts."""
 

@@ -19,7 +19,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from optisight.errors import ConfigError
 from optisight.reasoning.schema import NextAction, Reply
-from optisight.types import Detection, Observation
+from optisight.types import Detection, Mark, Observation
 
 DEFAULT_GOAL = "Get out of the room"
 """The paper's instruction."""
@@ -40,6 +40,9 @@ class ReasonerContext:
         image_size: ``(width, height)`` of the observation in pixels, if the caller knows it.
         allowed_actions: Commands allowed in this state; empty means the state's default set
             (:data:`optisight.reasoning.prompts.DEFAULT_ALLOWED_ACTIONS`).
+        marks: Set-of-marks candidates (ids unique, boxes in pixels of the observation), drawn
+            on the image and listed in the prompt; the reply's ``mark`` names one of them.
+            Build them with ``optisight.perception.candidates.marks_from_detections``.
     """
 
     goal: str = DEFAULT_GOAL
@@ -49,8 +52,16 @@ class ReasonerContext:
     hints: Mapping[str, Any] = field(default_factory=dict)
     image_size: tuple[int, int] | None = None
     allowed_actions: tuple[NextAction, ...] = ()
+    marks: tuple[Mark, ...] = ()
 
     def __post_init__(self) -> None:
+        marks = tuple(self.marks)
+        if any(not isinstance(m, Mark) for m in marks):
+            raise ConfigError("ReasonerContext.marks must hold optisight.types.Mark values")
+        ids = [m.id for m in marks]
+        if len(set(ids)) != len(ids):
+            raise ConfigError(f"ReasonerContext.marks: mark ids must be unique, got {ids}")
+        object.__setattr__(self, "marks", marks)
         object.__setattr__(self, "last_actions", tuple(str(a) for a in self.last_actions))
         try:
             allowed = tuple(NextAction.coerce(a) for a in self.allowed_actions)

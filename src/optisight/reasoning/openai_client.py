@@ -3,9 +3,12 @@
 It POSTs ``{base_url}/chat/completions`` (``base_url`` like ``http://127.0.0.1:8000/v1``) with a
 system message and a user message holding the rendered prompt text and the camera image as a
 ``data:`` URL, greedy sampling settings, and — where the server supports it — a
-``response_format`` asking for :data:`~optisight.reasoning.schema.REPLY_JSON_SCHEMA`. A server
-that answers 400/422 naming ``response_format`` (some Ollama / llama.cpp builds) is asked again
-once without it, and the client remembers that for later requests.
+``response_format`` asking for :data:`~optisight.reasoning.schema.REPLY_JSON_SCHEMA`. When the
+context offers set-of-marks candidates, the image sent carries them (numbered boxes, see
+:func:`~optisight.reasoning.marks.draw_marks`), the prompt lists them and the schema restricts
+``mark`` to their ids. The ``usage`` the server reports becomes ``tokens_in`` /
+``tokens_out``. A server that answers 400/422 naming ``response_format`` (some Ollama /
+llama.cpp builds) is asked again once without it, and the client remembers that for later requests.
 
 Errors, after bounded retries (connect errors, timeouts, 429 and 5xx are retried with exponential
 backoff; nothing else is): connection failure -> :class:`~optisight.errors.RemoteUnavailable`,
@@ -34,6 +37,7 @@ from optisight.errors import (
     RemoteUnavailable,
 )
 from optisight.reasoning.base import ReasonerContext
+from optisight.reasoning.marks import draw_marks
 from optisight.reasoning.openai_wire import (
     completion_text,
     decode_completion,
@@ -44,7 +48,13 @@ from optisight.reasoning.openai_wire import (
 )
 from optisight.reasoning.parse import parse_reply
 from optisight.reasoning.prompts import render_prompt
-from optisight.reasoning.schema import BOX_UNITS, REPLY_JSON_SCHEMA, NextAction, Reply
+from optisight.reasoning.schema import (
+    BOX_UNITS,
+    REPLY_JSON_SCHEMA,
+    NextAction,
+    Reply,
+    reply_schema_for,
+)
 from optisight.types import Observation
 
 log = logging.getLogger(__name__)
@@ -267,8 +277,9 @@ class OpenAIReasoner:
         t0 = time.monotonic()
         prompt = render_prompt(state, context)
         cfg = self.config
+        rgb = draw_marks(observation.rgb, context.marks) if context.marks else observation.rgb
         data_url, sent_size = encode_image(
-            observation.rgb,
+            rgb,
             max_side=cfg.image_max_side,
             image_format=cfg.image_format,
             jpeg_quality=cfg.jpeg_quality,
@@ -290,7 +301,7 @@ class OpenAIReasoner:
             "max_tokens": cfg.max_tokens,
             "stream": False,
         }
-        payload, attempts = self._post_completion(body)
+        payload, attempts = self._post_completion(body, prompt.mark_ids)
         text = completion_text(payload)
         parsed = parse_reply(
             text,
@@ -298,6 +309,7 @@ class OpenAIReasoner:
             fallback_action=cfg.fallback_action,
             image_size=sent_size,
             box_units=cfg.box_units,
+            marks=prompt.mark_ids,
         )
         if not parsed.parse_ok:
             log.info(
@@ -315,16 +327,19 @@ class OpenAIReasoner:
             error=None,
             state=prompt.state,
             attempts=attempts,
+            tokens_in=_usage(payload, "prompt_tokens"),
+            tokens_out=_usage(payload, "completion_tokens"),
         )
 
-    def _response_format(self) -> dict[str, Any] | None:
+    def _response_format(self, mark_ids: tuple[int, ...] = ()) -> dict[str, Any] | None:
         if not self._response_format_supported:
             return None
         if self.config.response_format == "json_object":
             return {"type": "json_object"}
+        schema = reply_schema_for(mark_ids) if mark_ids else REPLY_JSON_SCHEMA
         return {
             "type": "json_schema",
-            "json_schema": {"name": "optisight_reply", "schema": REPLY_JSON_SCHEMA, "strict": True},
+            "json_schema": {"name": "optisight_reply", "schema": schema, "strict": True},
         }
 
     def _headers(self) -> dict[str, str]:
@@ -333,14 +348,16 @@ class OpenAIReasoner:
             headers["Authorization"] = f"Bearer {self._api_key}"
         return headers
 
-    def _post_completion(self, body: dict[str, Any]) -> tuple[dict[str, Any], int]:
+    def _post_completion(
+        self, body: dict[str, Any], mark_ids: tuple[int, ...] = ()
+    ) -> tuple[dict[str, Any], int]:
         """POST with retries; returns the decoded completion and the number of requests made."""
         url = f"{self.config.base_url}/chat/completions"
         attempts = 0
         failures = 0
         while True:
             request_body = dict(body)
-            response_format = self._response_format()
+            response_format = self._response_format(mark_ids)
             if response_format is not None:
                 request_body["response_format"] = response_format
             attempts += 1
@@ -378,3 +395,10 @@ class OpenAIReasoner:
             failures += 1
             log.info("request to %s failed (%s); retry %d in %.2f s", url, error, failures, delay)
             time.sleep(delay)
+
+
+def _usage(payload: dict[str, Any], key: str) -> int | None:
+    """``payload["usage"][key]`` as an int, or ``None`` if the server reported none."""
+    usage = payload.get("usage")
+    value = usage.get(key) if isinstance(usage, dict) else None
+    return int(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None

@@ -12,13 +12,18 @@ Modes, tried in order (the first that understands the text wins):
 6. ``fallback`` — nothing understood: ``parse_ok=False`` and the caller's fallback action.
 
 Field names, yes/no words and command synonyms are in :mod:`optisight.reasoning.vocabulary`.
-A command outside ``allowed`` is replaced by the fallback (``parse_ok=False``). Text is only ever
+A command outside ``allowed`` is replaced by the fallback (``parse_ok=False``). Set-of-marks:
+the ``mark`` field (``2``, ``"#2"``, ``"mark 2"``, ``"none"``/``0``; see
+:func:`~optisight.reasoning.marks.read_mark`) is accepted only for an id in ``marks`` (the ids
+offered); another id makes the reply a fallback (``parse_ok=False``, with a note). When marks
+are offered, a reply that is only a number (``"2"``) is read as that mark. Text is only ever
 mapped onto :class:`~optisight.reasoning.schema.NextAction`; it is never executed. The parser
 never raises on any input string.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import re
 from collections.abc import Iterable, Mapping
@@ -32,10 +37,12 @@ from optisight.reasoning.json_extract import (
     loads_lenient,
     loads_strict,
 )
+from optisight.reasoning.marks import read_bare_mark, read_mark
 from optisight.reasoning.schema import (
     BOX_UNITS,
     NextAction,
     Reply,
+    clean_phrase,
     clean_reasoning,
     normalize_box,
 )
@@ -75,6 +82,8 @@ class ParsedReply:
         parse_ok: True if the text was understood and its command is allowed.
         parse_mode: The mode that understood it, or ``fallback``.
         notes: What had to be inferred, repaired or ignored.
+        mark: The chosen offered mark id, or ``None``.
+        target_phrase: A phrase naming an unmarked target, or ``None``.
     """
 
     target_visible: bool
@@ -84,6 +93,8 @@ class ParsedReply:
     parse_ok: bool
     parse_mode: str
     notes: tuple[str, ...] = ()
+    mark: int | None = None
+    target_phrase: str | None = None
 
     def to_reply(self, **fields: Any) -> Reply:
         """A :class:`Reply` with these fields plus ``fields`` (``raw_text``, ``backend`` ...)."""
@@ -95,6 +106,8 @@ class ParsedReply:
             parse_ok=self.parse_ok,
             parse_mode=self.parse_mode,
             parse_notes=self.notes,
+            mark=self.mark,
+            target_phrase=self.target_phrase,
             **fields,
         )
 
@@ -107,10 +120,18 @@ class _Fields:
     reasoning: str = ""
     box_given: bool = False
     action_given: bool = False
+    mark_given: bool = False
+    mark_value: Any = None
+    phrase: str | None = None
 
     @property
     def understood(self) -> bool:
-        return self.visible is not None or self.action is not None or self.box is not None
+        return (
+            self.visible is not None
+            or self.action is not None
+            or self.box is not None
+            or self.mark_given
+        )
 
 
 def parse_reply(
@@ -120,6 +141,7 @@ def parse_reply(
     fallback_action: NextAction | str = NextAction.SCAN_AROUND,
     image_size: tuple[int, int] | None = None,
     box_units: str = "auto",
+    marks: Iterable[int] = (),
 ) -> ParsedReply:
     """Read the reply fields from a model's text; never raises on any input string.
 
@@ -130,6 +152,7 @@ def parse_reply(
         image_size: ``(width, height)`` of the image the model saw; needed to accept pixel boxes.
         box_units: How box numbers are read: ``auto``, ``norm1000``, ``fraction`` or
             ``pixels`` (see :func:`~optisight.reasoning.schema.normalize_box`).
+        marks: The ids of the marks offered (set-of-marks); empty when none were drawn.
 
     Returns:
         The parsed fields.
@@ -148,8 +171,9 @@ def parse_reply(
     if box_units not in BOX_UNITS:
         raise ValueError(f"box_units must be one of {', '.join(BOX_UNITS)}, got {box_units!r}")
     boxes = _BoxReader(image_size, box_units)
+    offered = frozenset(int(m) for m in marks)
     try:
-        return _parse(text, allowed_set, fallback, boxes)
+        return _check_mark(_parse(text, allowed_set, fallback, boxes, offered), offered, fallback)
     except Exception as exc:  # the last line of defence: parsing must never crash the loop
         log.warning("reply parser failed on its input (%s); using the fallback", exc)
         return _fallback(fallback, f"parser error: {type(exc).__name__}")
@@ -193,6 +217,7 @@ def _parse(
     allowed: frozenset[NextAction],
     fallback: NextAction,
     boxes: _BoxReader,
+    offered: frozenset[int] = frozenset(),
 ) -> ParsedReply:
     t = _prepare(text)
     if not t:
@@ -219,6 +244,10 @@ def _parse(
     fields = _from_key_values(t, boxes)
     if fields is not None:
         return _finish(fields, "key_value", allowed, fallback)
+    bare_mark = read_bare_mark(t) if offered else None
+    if bare_mark is not None:
+        fields = _Fields(mark_given=True, mark_value=bare_mark)
+        return _finish(fields, "yes_no", allowed, fallback)
     fields = _from_bare(t)
     if fields is not None:
         return _finish(fields, "yes_no", allowed, fallback)
@@ -231,10 +260,18 @@ def _finish(
     notes: list[str] = []
     if f.box_given and f.box is None:
         notes.append("box unusable (not 4 numbers in 0-1000 / 0-1, or pixels without image size)")
+    status, mark = read_mark(f.mark_value) if f.mark_given else ("none", None)
+    if status == "unreadable":
+        notes.append(f"mark unreadable: {str(f.mark_value)[:40]!r}; ignored")
     visible = f.visible
     if visible is None:
-        visible = f.box is not None or f.action is NextAction.APPROACH_TARGET
+        visible = (
+            f.box is not None or mark is not None or f.action is NextAction.APPROACH_TARGET
+        )
         notes.append(f"target_visible missing; inferred {str(visible).lower()}")
+    if not visible and mark is not None:
+        mark = None
+        notes.append("mark dropped: target reported not visible")
     box = f.box
     if not visible and box is not None:
         box = None
@@ -257,6 +294,22 @@ def _finish(
         parse_ok=parse_ok,
         parse_mode=mode,
         notes=tuple(notes),
+        mark=mark,
+        target_phrase=f.phrase if visible else None,
+    )
+
+
+def _check_mark(parsed: ParsedReply, offered: frozenset[int], fallback: NextAction) -> ParsedReply:
+    """Reject a mark id that was not offered: the reply becomes the fallback, with a note."""
+    if parsed.mark is None or parsed.mark in offered:
+        return parsed
+    if not offered:
+        note = f"mark {parsed.mark} ignored: no marks were offered"
+        return dataclasses.replace(parsed, mark=None, notes=(*parsed.notes, note))
+    ids = ", ".join(str(i) for i in sorted(offered))
+    note = f"mark {parsed.mark} was not offered (offered: {ids}); using {fallback.value}"
+    return dataclasses.replace(
+        parsed, mark=None, next_action=fallback, parse_ok=False, notes=(*parsed.notes, note)
     )
 
 
@@ -306,6 +359,9 @@ def _from_mapping(obj: Mapping[Any, Any], boxes: _BoxReader, depth: int = 0) -> 
     f.action = vocab.match_action(a) if f.action_given else None
     _, r = _first(d, vocab.REASON_KEYS)
     f.reasoning = r if isinstance(r, str) else ""
+    f.mark_given, f.mark_value = _first(d, vocab.MARK_KEYS)
+    _, phrase = _first(d, vocab.PHRASE_KEYS)
+    f.phrase = clean_phrase(phrase)
     if f.understood:
         return f
     if depth == 0:  # {"reply": {...}} / {"answer": {...}}
@@ -336,6 +392,10 @@ def _from_key_values(text: str, boxes: _BoxReader) -> _Fields | None:
             f.action = vocab.match_action(value)
         elif key in vocab.REASON_KEYS and not f.reasoning:
             f.reasoning = value
+        elif key in vocab.MARK_KEYS and not f.mark_given:
+            f.mark_given, f.mark_value = True, value
+        elif key in vocab.PHRASE_KEYS and f.phrase is None:
+            f.phrase = clean_phrase(value)
     tag = _BOX_TAG.search(text)
     if tag is not None and f.box is None:
         f.box_given = True

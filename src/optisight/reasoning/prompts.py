@@ -10,7 +10,9 @@ single pass (text substituted in is never re-scanned, and other braces are left 
 * ``{last_actions}`` — numbered lines of the last commands, oldest first, or ``none``;
 * ``{allowed_actions}`` — the allowed commands, comma separated;
 * ``{context}`` — ``key: value`` lines from the context's counters and hints (sorted by key);
-* ``{reply_schema}`` — the reply JSON Schema, compact (system template).
+* ``{marks}`` — one line per set-of-marks candidate (kind, 0-1000 box, facts), or ``none``;
+* ``{reply_schema}`` — the reply JSON Schema, compact (system template; with marks offered,
+  ``mark`` is restricted to their ids).
 
 :func:`render_prompt` returns a :class:`RenderedPrompt` whose ``prompt_id`` is
 ``"<state>@<8 hex>"``, the first 8 hex digits of the SHA-1 of the system and state templates, so
@@ -30,7 +32,8 @@ from typing import Any
 
 from optisight.errors import ConfigError
 from optisight.reasoning.base import ReasonerContext
-from optisight.reasoning.schema import REPLY_JSON_SCHEMA, NextAction
+from optisight.reasoning.marks import render_marks
+from optisight.reasoning.schema import REPLY_JSON_SCHEMA, NextAction, reply_schema_for
 
 STATES: tuple[str, ...] = ("search", "find", "scan", "navigate", "recover")
 """The FSM states that have a template."""
@@ -76,7 +79,9 @@ DEFAULT_ALLOWED_ACTIONS: dict[str, tuple[NextAction, ...]] = {
 }
 """Commands offered in each state when the context does not say otherwise."""
 
-_PLACEHOLDER = re.compile(r"\{(goal|state|last_actions|allowed_actions|context|reply_schema)\}")
+_PLACEHOLDER = re.compile(
+    r"\{(goal|state|last_actions|allowed_actions|context|marks|reply_schema)\}"
+)
 _CONTEXT_VALUE_MAX_CHARS = 200
 
 
@@ -90,6 +95,7 @@ class RenderedPrompt:
         user: The user message (text part; the image is sent beside it).
         state: The canonical state name.
         allowed_actions: The commands offered, in the order shown.
+        mark_ids: The ids of the marks offered (empty: none).
     """
 
     prompt_id: str
@@ -97,6 +103,7 @@ class RenderedPrompt:
     user: str
     state: str
     allowed_actions: tuple[NextAction, ...]
+    mark_ids: tuple[int, ...] = ()
 
 
 def canonical_state(state: Any) -> str:
@@ -195,7 +202,11 @@ def render_prompt(state: Any, context: ReasonerContext | None = None) -> Rendere
         "last_actions": _render_last_actions(ctx.last_actions),
         "allowed_actions": ", ".join(a.value for a in allowed),
         "context": render_context_lines(ctx.counters, ctx.hints),
-        "reply_schema": json.dumps(REPLY_JSON_SCHEMA, separators=(",", ":")),
+        "marks": render_marks(ctx.marks, ctx.image_size),
+        "reply_schema": json.dumps(
+            reply_schema_for([m.id for m in ctx.marks]) if ctx.marks else REPLY_JSON_SCHEMA,
+            separators=(",", ":"),
+        ),
     }
     return RenderedPrompt(
         prompt_id=prompt_id_for(name),
@@ -203,4 +214,5 @@ def render_prompt(state: Any, context: ReasonerContext | None = None) -> Rendere
         user=_fill(_read_template(name), values).strip(),
         state=name,
         allowed_actions=tuple(allowed),
+        mark_ids=tuple(m.id for m in ctx.marks),
     )

@@ -19,12 +19,21 @@ import enum
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from importlib import resources
 from typing import Any
 
-REASONER_API_VERSION = "1"
-"""Version of the reply contract (:class:`Reply` fields and :data:`REPLY_JSON_SCHEMA`)."""
+REASONER_API_VERSION = "2"
+"""Version of the reply contract (:class:`Reply` fields and :data:`REPLY_JSON_SCHEMA`).
+
+* ``1``: ``target_visible``, ``target_box``, ``next_action``, ``reasoning``.
+* ``2``: set-of-marks — ``mark`` (the chosen numbered candidate, or none) and ``target_phrase``
+  (a phrase that seeds Find when the reasoner sees a target perception did not propose); also
+  ``tokens_in`` / ``tokens_out`` and ``grounder_calls``. :meth:`Reply.from_dict` reads both.
+"""
+
+TARGET_PHRASE_MAX_CHARS = 60
+"""``Reply.target_phrase`` is collapsed to one line and truncated to this many characters."""
 
 REASONING_MAX_CHARS = 200
 """``Reply.reasoning`` is collapsed to one line and truncated to this many characters."""
@@ -82,7 +91,38 @@ def _load_schema() -> dict[str, Any]:
 REPLY_JSON_SCHEMA: dict[str, Any] = _load_schema()
 """JSON Schema of the model's answer: required ``target_visible`` (bool), ``next_action`` (one of
 :class:`NextAction`), ``reasoning`` (short string); optional ``target_box`` (4 numbers in
-``[0, 1000]``). Used for constrained / validated generation. Treat it as read-only."""
+``[0, 1000]``), ``mark`` (a mark id, 0 or null for none) and ``target_phrase``. Used for
+constrained / validated generation. Treat it as read-only (see :func:`reply_schema_for`)."""
+
+
+def reply_schema_for(mark_ids: Sequence[int]) -> dict[str, Any]:
+    """:data:`REPLY_JSON_SCHEMA` with ``mark`` restricted to ``mark_ids`` (plus 0 and null).
+
+    >>> reply_schema_for([1, 2])["properties"]["mark"]["enum"]
+    [0, 1, 2, None]
+    """
+    schema = json.loads(json.dumps(REPLY_JSON_SCHEMA))
+    schema["properties"]["mark"] = {
+        **schema["properties"]["mark"],
+        "enum": [0, *sorted({int(i) for i in mark_ids}), None],
+    }
+    return schema
+
+
+def clean_phrase(text: Any) -> str | None:
+    """A target phrase collapsed to one line (at most 60 characters), or ``None`` if empty.
+
+    >>> clean_phrase("  open  door\\n on the left ")
+    'open door on the left'
+    >>> clean_phrase("none") is None
+    True
+    """
+    if not isinstance(text, str):
+        return None
+    one_line = " ".join(text.split())[:TARGET_PHRASE_MAX_CHARS].strip()
+    if one_line.lower() in ("", "none", "null", "n/a", "-"):
+        return None
+    return one_line
 
 
 def clean_reasoning(text: str, max_chars: int = REASONING_MAX_CHARS) -> str:
@@ -246,6 +286,14 @@ class Reply:
             (set by :class:`~optisight.reasoning.async_reasoner.AsyncReasoner`).
         responded_at_s: Monotonic clock when the reply became available (idem).
         attached: JSON-ready values the caller attached when submitting (e.g. the sim step).
+        mark: The id of the offered mark the reasoner chose as the target, or ``None`` (none of
+            them, or no marks were offered). Parsers only ever return an offered id.
+        target_phrase: A short phrase naming a target the reasoner sees that no mark covers
+            (it seeds Find: a text prompt for an open-vocabulary grounder), or ``None``.
+        tokens_in: Prompt tokens the server reported, or ``None``.
+        tokens_out: Completion tokens the server reported, or ``None``.
+        grounder_calls: Grounder calls the reasoner itself made for this reply (the heuristic
+            asks the grounder; counted in the episode's ``grounder_calls``).
     """
 
     target_visible: bool
@@ -266,8 +314,16 @@ class Reply:
     requested_at_s: float | None = None
     responded_at_s: float | None = None
     attached: Mapping[str, Any] = field(default_factory=dict)
+    mark: int | None = None
+    target_phrase: str | None = None
+    tokens_in: int | None = None
+    tokens_out: int | None = None
+    grounder_calls: int = 0
 
     def __post_init__(self) -> None:
+        if self.mark is not None and (isinstance(self.mark, bool) or int(self.mark) < 1):
+            raise ValueError(f"mark must be a mark id >= 1 or None, got {self.mark!r}")
+        object.__setattr__(self, "target_phrase", clean_phrase(self.target_phrase))
         object.__setattr__(self, "next_action", NextAction.coerce(self.next_action))
         object.__setattr__(self, "target_visible", bool(self.target_visible))
         object.__setattr__(self, "reasoning", clean_reasoning(self.reasoning))
@@ -331,3 +387,29 @@ class Reply:
         d["attached"] = dict(self.attached)
         d["api_version"] = REASONER_API_VERSION
         return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Reply:
+        """A reply from :meth:`to_dict` output of any API version (``1`` has no marks).
+
+        Keys this version does not know (a trace event's ``type``, ``step`` ...) are ignored.
+
+        >>> old = {"target_visible": True, "target_box": [1, 2, 3, 4], "next_action": "stop",
+        ...        "reasoning": "x", "parse_ok": True, "parse_mode": "json", "api_version": "1"}
+        >>> r = Reply.from_dict(old)
+        >>> r.mark, r.target_phrase, r.next_action.value
+        (None, None, 'stop')
+        """
+        version = str(d.get("api_version", "1"))
+        if version not in ("1", REASONER_API_VERSION):
+            raise ValueError(
+                f"reply api_version {version!r} is not readable by this version "
+                f"({REASONER_API_VERSION}); upgrade optisight"
+            )
+        known = {f.name for f in fields(cls)}
+        values = {k: v for k, v in d.items() if k in known}
+        box = values.get("target_box")
+        values["target_box"] = tuple(box) if box is not None else None
+        values["parse_notes"] = tuple(values.get("parse_notes", ()))
+        values["attached"] = dict(values.get("attached") or {})
+        return cls(**values)

@@ -63,7 +63,24 @@ REASON_KEYS: tuple[str, ...] = (
 )
 """Field names read as ``reasoning``."""
 
-ALL_KEYS: tuple[str, ...] = VISIBLE_KEYS + BOX_KEYS + ACTION_KEYS + REASON_KEYS
+MARK_KEYS: tuple[str, ...] = (
+    "mark",
+    "mark_id",
+    "chosen_mark",
+    "target_mark",
+    "exit_mark",
+    "marker",
+    "candidate",
+    "choice",
+)
+"""Field names read as ``mark`` (the chosen set-of-marks id)."""
+
+PHRASE_KEYS: tuple[str, ...] = ("target_phrase", "phrase", "target_name", "target_description")
+"""Field names read as ``target_phrase``."""
+
+ALL_KEYS: tuple[str, ...] = (
+    VISIBLE_KEYS + BOX_KEYS + ACTION_KEYS + REASON_KEYS + MARK_KEYS + PHRASE_KEYS
+)
 
 _TRUE_WORDS = frozenset(
     {"yes", "y", "true", "1", "visible", "found", "present", "detected", "seen", "spotted"}

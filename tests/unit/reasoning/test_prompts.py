@@ -20,7 +20,7 @@ from optisight.reasoning.prompts import (
 )
 from optisight.reasoning.schema import REPLY_JSON_SCHEMA, NextAction
 
-_KNOWN = {"goal", "state", "last_actions", "allowed_actions", "context", "reply_schema"}
+_KNOWN = {"goal", "state", "last_actions", "allowed_actions", "context", "marks", "reply_schema"}
 
 
 def _ctx(**overrides: object) -> ReasonerContext:
