@@ -9,6 +9,12 @@ history is kept or sent. Backends are chosen by short registry names (see
   (``used_vlm=False``).
 * ``openai`` — any OpenAI-compatible chat-completions server (the OptiSight server, vLLM,
   Ollama, llama.cpp, LM Studio).
+* ``oracle`` — ORACLE: answers from simulator ground truth (``is_oracle=True``); the bound a
+  perfect VLM reaches.
+* ``random`` — a uniformly random valid answer, seeded per (scenario, seed) via the options
+  ``scenario_id=`` and ``seed=``; the floor.
+
+Every reasoner class states ``is_oracle``; reports read it (:func:`reasoner_is_oracle`).
 """
 
 from __future__ import annotations
@@ -77,10 +83,12 @@ class Reasoner(Protocol):
     Attributes:
         name: The registry name of the backend.
         uses_vlm: True if a vision-language model answers (False for the heuristic).
+        is_oracle: True if it answers from ground truth (the ``oracle`` reasoner).
     """
 
     name: str
     uses_vlm: bool
+    is_oracle: bool
 
     def ask(self, state: str, observation: Observation, context: ReasonerContext) -> Reply:
         """The reply for ``observation`` in FSM state ``state``.
@@ -126,8 +134,53 @@ def _openai(grounder: DetectionSource | None, **options: Any) -> Reasoner:
     return OpenAIReasoner(**options)
 
 
-REASONERS: dict[str, ReasonerFactory] = {"heuristic": _heuristic, "openai": _openai}
+def _oracle(grounder: DetectionSource | None, **options: Any) -> Reasoner:
+    """The ORACLE reasoner (ground truth); it does not use ``grounder``."""
+    from optisight.reasoning.oracle import OracleReasoner
+
+    return OracleReasoner(**options)
+
+
+def _random(grounder: DetectionSource | None, **options: Any) -> Reasoner:
+    """The ``random`` reasoner; options ``seed`` and ``scenario_id`` select its stream."""
+    from optisight.reasoning.random_reasoner import RandomReasoner
+
+    unknown = sorted(set(options) - {"seed", "scenario_id"})
+    if unknown:
+        raise ConfigError(f"unknown random reasoner option(s) {', '.join(unknown)}; valid: "
+                          "scenario_id, seed")
+    return RandomReasoner(**options)
+
+
+REASONERS: dict[str, ReasonerFactory] = {
+    "heuristic": _heuristic,
+    "openai": _openai,
+    "oracle": _oracle,
+    "random": _random,
+}
 """Registry: name -> factory (see :data:`ReasonerFactory`); each imports its backend on use."""
+
+def reasoner_is_oracle(name: str | None) -> bool:
+    """Whether the reasoner registered as ``name`` answers from ground truth (its class's
+    ``is_oracle``, imported lazily); ``False`` for unknown names.
+
+    >>> reasoner_is_oracle("oracle"), reasoner_is_oracle("heuristic"), reasoner_is_oracle(None)
+    (True, False, False)
+    """
+    if name not in _CLASS_PATHS:
+        return False
+    import importlib
+
+    module, cls = _CLASS_PATHS[str(name)]
+    return getattr(getattr(importlib.import_module(module), cls), "is_oracle", False) is True
+
+
+_CLASS_PATHS = {
+    "heuristic": ("optisight.reasoning.heuristic", "HeuristicReasoner"),
+    "openai": ("optisight.reasoning.openai_client", "OpenAIReasoner"),
+    "oracle": ("optisight.reasoning.oracle", "OracleReasoner"),
+    "random": ("optisight.reasoning.random_reasoner", "RandomReasoner"),
+}
 
 
 def reasoner_names() -> list[str]:

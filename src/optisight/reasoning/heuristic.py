@@ -8,6 +8,13 @@ Recover once a full turn has been made without success (context counters ``full_
 or ``search_turned_deg`` (alias ``turned_deg``) at least ``full_turn_deg``), ``turn_back``
 (or ``go_ahead`` when ``explore_forward_after_full_turn`` is set and the depth image shows
 free floor ahead).
+
+Set-of-marks: when the context offers marks, the heuristic answers from their geometric facts
+instead of asking the grounder — a mark is a way out when it is not a known dead end
+(``dead_end_seen``), perception did not classify it as a closet door, painting, mirror or
+window, it is ``min_width_m`` to ``max_width_m`` wide (``width_m``, when known) and at least
+``min_depth_beyond_m`` of free depth is seen past it (``depth_beyond_m``); of those it picks the
+one with the most depth beyond. It is not a VLM and says so in every reply.
 """
 
 from __future__ import annotations
@@ -26,9 +33,11 @@ from optisight.errors import ConfigError
 from optisight.reasoning.base import DetectionSource, ReasonerContext
 from optisight.reasoning.prompts import DEFAULT_ALLOWED_ACTIONS, canonical_state
 from optisight.reasoning.schema import NextAction, Reply, box_from_pixels
-from optisight.types import Detection, Observation
+from optisight.types import Detection, Mark, Observation
 
 log = logging.getLogger(__name__)
+
+_NOT_EXITS = frozenset({"closet_door", "door_painting", "mirror", "window", "glass"})
 
 HEURISTIC_DOOR_PROMPTS: tuple[str, ...] = ("doorway", "open door", "door frame", "exit")
 """The door prompts asked of the grounder by default; the same words as
@@ -51,6 +60,10 @@ class HeuristicReasonerConfig:
             (default 1.0).
         fallback_action: The command when the state allows none of the above (default
             ``scan_around``).
+        min_depth_beyond_m: Free depth past a marked opening, in metres, for it to be a way
+            out (default 1.0; a closet or a mirror shows less).
+        min_width_m: Narrowest marked opening taken as a way out, in metres (default 0.6).
+        max_width_m: Widest marked opening taken as a way out, in metres (default 1.6).
     """
 
     score_threshold: float = 0.35
@@ -59,6 +72,9 @@ class HeuristicReasonerConfig:
     explore_forward_after_full_turn: bool = False
     min_free_ahead_m: float = 1.0
     fallback_action: NextAction = NextAction.SCAN_AROUND
+    min_depth_beyond_m: float = 1.0
+    min_width_m: float = 0.6
+    max_width_m: float = 1.6
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.score_threshold <= 1.0:
@@ -86,6 +102,7 @@ class HeuristicReasoner:
 
     name = "heuristic"
     uses_vlm = False
+    is_oracle = False
 
     def __init__(
         self,
@@ -114,12 +131,23 @@ class HeuristicReasoner:
         t0 = time.monotonic()
         name = canonical_state(state)
         allowed = context.allowed_actions or DEFAULT_ALLOWED_ACTIONS[name]
-        detections = self.grounder.detect(observation, self.config.prompts)
-        best = self._best_target(detections)
         image_size = (observation.intrinsics.width, observation.intrinsics.height)
-        box = box_from_pixels(best.box_xyxy, image_size) if best is not None else None
-        visible = best is not None and box is not None
-        action, why = self._decide(name, visible, observation, context, best)
+        mark: Mark | None = None
+        calls = 0
+        if context.marks:
+            mark, why = self._choose_mark(context.marks)
+            box = box_from_pixels(mark.box_xyxy, image_size) if mark is not None else None
+            visible = mark is not None and box is not None
+            action, decided = self._decide(name, visible, observation, context, None)
+            why = f"{why}; {decided}" if not visible else why
+            action = NextAction.APPROACH_TARGET if visible else action
+        else:
+            detections = self.grounder.detect(observation, self.config.prompts)
+            calls = 1
+            best = self._best_target(detections)
+            box = box_from_pixels(best.box_xyxy, image_size) if best is not None else None
+            visible = best is not None and box is not None
+            action, why = self._decide(name, visible, observation, context, best)
         if action not in allowed:
             fallback = self.config.fallback_action
             why += f" ({action.value} is not allowed in {name}; using {fallback.value})"
@@ -139,6 +167,33 @@ class HeuristicReasoner:
             error=None,
             state=name,
             attempts=0,
+            mark=mark.id if mark is not None and visible else None,
+            grounder_calls=calls,
+        )
+
+    def _choose_mark(self, marks: Sequence[Mark]) -> tuple[Mark | None, str]:
+        """The marked opening that looks most like a way out, with the reason (not a VLM)."""
+        cfg = self.config
+        ok: list[tuple[float, Mark]] = []
+        for m in marks:
+            f = m.facts
+            width = _number(f.get("width_m", 0.0)) or None
+            if m.kind in _NOT_EXITS or bool(f.get("dead_end_seen", False)):
+                continue
+            if width is not None and not cfg.min_width_m <= width <= cfg.max_width_m:
+                continue
+            beyond = _number(f.get("depth_beyond_m", 0.0))
+            if beyond >= cfg.min_depth_beyond_m:
+                ok.append((beyond, m))
+        if not ok:
+            return None, (
+                f"Heuristic (no VLM): none of marks {', '.join(str(m.id) for m in marks)} shows "
+                f">= {cfg.min_depth_beyond_m:g} m of free depth beyond an opening"
+            )
+        beyond, best = max(ok, key=lambda t: (t[0], -t[1].id))
+        return best, (
+            f"Heuristic (no VLM): mark {best.id} shows {beyond:.1f} m of free depth beyond it, "
+            "the most of the openings not known as dead ends"
         )
 
     def _best_target(self, detections: Sequence[Detection]) -> Detection | None:

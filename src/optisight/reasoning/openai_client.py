@@ -197,6 +197,7 @@ class OpenAIReasoner:
 
     name = "openai"
     uses_vlm = True
+    is_oracle = False
 
     def __init__(
         self,

@@ -11,9 +11,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from optisight.evaluation.records import EpisodeRecord
-
-ORACLE_REASONERS = frozenset({"oracle"})
-"""Reasoner backends that answer from ground truth."""
+from optisight.reasoning.base import reasoner_is_oracle
 
 PRIVILEGED_AGENTS = frozenset({"oracle-path"})
 """Policies that plan on the oracle's map (upper bounds, not navigation methods)."""
@@ -92,7 +90,8 @@ def provenance(records: Sequence[EpisodeRecord]) -> RunProvenance:
     oracle_grounders = names([r.grounder for r in records if r.grounder_is_oracle])
     if oracle_grounders:
         oracle_parts.append(f"grounder {'/'.join(oracle_grounders)} (ground-truth masks)")
-    oracle_reasoners = names([r.reasoner for r in records if r.reasoner in ORACLE_REASONERS])
+    # the reasoner class's ``is_oracle`` decides, never its name (as for grounders)
+    oracle_reasoners = names([r.reasoner for r in records if reasoner_is_oracle(r.reasoner)])
     if oracle_reasoners:
         oracle_parts.append(f"reasoner {'/'.join(oracle_reasoners)} (answers from ground truth)")
     privileged = names([r.agent for r in records if r.agent in PRIVILEGED_AGENTS])

@@ -66,3 +66,12 @@ def test_report_header_summary_and_paper_comparison_state_it(tmp_path, record_fa
     assert saved["provenance"]["line"] == line
     assert saved["provenance"]["used_vlm"] is False
     assert "| **Reasoner Requests** |" in md
+
+
+def test_the_oracle_reasoner_is_listed_from_its_class_flag(record_factory) -> None:
+    base = dataclasses.replace(
+        record_factory(), agent="optisight", grounder="depth-geometry", grounder_is_oracle=False
+    )
+    prov = provenance([dataclasses.replace(base, reasoner="oracle")])
+    assert prov.oracle_parts == ("reasoner oracle (answers from ground truth)",)
+    assert provenance([dataclasses.replace(base, reasoner="random")]).oracle_parts == ()
