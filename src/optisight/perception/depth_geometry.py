@@ -12,6 +12,13 @@ bounded by wall on both sides (or an occluder, or the image edge: then it is ``p
 no wall observed below it (a window has one). The detection carries the fitted plane so that
 :func:`~optisight.perception.localization.localize_door` need not fit it again.
 
+Rejected candidates. :meth:`DepthGeometryGrounder.detect_candidates` also returns the open runs
+that failed as doorways for a reason that names what they look like — a wall inside the opening
+or a sill (``window``), a recessed flat surface (``closet door``: a closed panel or glass) — as
+detections labelled with that kind and ``attributes["rejected"]`` giving the reason, so that a
+reasoner can be shown them as set-of-marks candidates. :meth:`~DepthGeometryGrounder.detect`
+never returns them.
+
 Obstacles. Points 0.05-1.5 m above the floor that are not on a fitted wall are binned into a
 floor grid and split into connected components, each an ``obstacle`` detection with a mask.
 """
@@ -146,6 +153,8 @@ class DepthGeometryGrounder:
     is_oracle = False
 
     def __init__(self, config: DepthGeometryConfig | None = None, **kwargs: Any) -> None:
+        self._rejected: list[tuple[WallLine, _Opening, str, str]] | None = None
+        self._last_rejection: tuple[str, str, float, float, float, float] | None = None
         base = config or DepthGeometryConfig()
         try:
             self.config = dataclasses.replace(base, **kwargs)
@@ -169,6 +178,39 @@ class DepthGeometryGrounder:
             out += cluster_obstacles(frame, walls, label, self._obstacle_config())
         out.sort(key=lambda d: -d.score)
         return out
+
+    def detect_candidates(self, observation: Observation) -> list[Detection]:
+        """Doorways plus the open runs rejected as windows or closed panels (see the module doc).
+
+        Returns:
+            Doorway detections (label ``doorway``) and rejected ones labelled ``window`` or
+            ``closet door`` with ``attributes["rejected"]`` (the reason), best first.
+        """
+        frame = DepthFrame(observation, self.config.stride)
+        walls = self.fit_walls(frame)
+        self._rejected = []
+        try:
+            out = self._doorways(frame, walls, "doorway")
+            rejected = list(self._rejected)
+        finally:
+            self._rejected = None
+        for wall, opening, kind, reason in rejected:
+            det = self._door_detection(frame, wall, opening, kind)
+            if det is not None:
+                det.attributes.update({"rejected": reason, "kind": kind.replace(" ", "_")})
+                out.append(dataclasses.replace(det, score=0.3 * det.score))
+        out.sort(key=lambda d: -d.score)
+        return out
+
+    def _collect_rejection(self, wall: WallLine, edges: tuple[str, str]) -> None:
+        """Keep the last rejected run of ``wall`` when :meth:`detect_candidates` asked."""
+        last, self._last_rejection = self._last_rejection, None
+        if self._rejected is None or last is None:
+            return
+        kind, reason, s_lo, s_hi, top, bottom = last
+        opening = _Opening(s_lo, s_hi, top, 0.5, "image" in edges, edges, "unseen", False,
+                           bottom, False)
+        self._rejected.append((wall, opening, kind, reason))
 
     def _obstacle_config(self) -> ObstacleClusterConfig:
         c = self.config
@@ -308,6 +350,8 @@ class DepthGeometryGrounder:
             )
             if opening is not None:
                 openings.append(opening)
+            else:
+                self._collect_rejection(wall, (left, right))
             i = j + 1
         return openings
 
@@ -353,11 +397,14 @@ class DepthGeometryGrounder:
         below = inner & (h > 0.0) & (h < bottom)
         occluded_below = bool(below.any()) and (below & front).sum() >= 0.5 * below.sum()
         limit = cfg.max_occluded_bottom_m if occluded_below else cfg.max_unobserved_bottom_m
+        seen_top = float(h[observed].max())
         if bottom > limit:
+            self._last_rejection = ("window", "sill", s_lo, s_hi, seen_top, bottom)
             return _reject(f"lowest view {bottom:.2f} m too high to rule out a sill", edges)
         if (inner & on & (h > cfg.floor_gap_m) & (h < cfg.min_height_m)).sum() > max(
             2, 0.05 * (inner & through).sum()
         ):
+            self._last_rejection = ("window", "wall inside", s_lo, s_hi, seen_top, bottom)
             return _reject("wall inside the opening (a window or panel)", edges)
         # the top: where the wall above (the header) starts, else as high as the view reaches
         header_on = inner & on & (h > cfg.min_partial_height_m)
@@ -387,6 +434,7 @@ class DepthGeometryGrounder:
         else:
             beyond_frac, beyond_seen = n_beyond / max(1, n_beyond + n_panel), True
         if beyond_frac < 0.6 and beyond_seen:
+            self._last_rejection = ("closet door", "recessed panel", s_lo, s_hi, top, bottom)
             return _reject("recessed flat surface (closed panel or glass)", edges)
         edge_f = {"wall": 1.0, "occluded": 0.75, "image": 0.4}
         evidence = edge_f[edges[0]] * edge_f[edges[1]] * beyond_frac
