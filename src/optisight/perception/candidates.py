@@ -59,7 +59,7 @@ def depth_facts(observation: Observation, box_xyxy: Sequence[float]) -> dict[str
     """
     k = observation.intrinsics
     depth = observation.depth_m
-    x0, y0, x1, y1 = (int(round(v)) for v in box_xyxy)
+    x0, y0, x1, y1 = (round(float(v)) for v in box_xyxy)
     x0, x1 = max(0, min(x0, k.width - 1)), max(1, min(x1, k.width))
     y0, y1 = max(0, min(y0, k.height - 1)), max(1, min(y1, k.height))
     pad = max(2, (x1 - x0) // 8)
