@@ -31,6 +31,7 @@ COMMANDS: tuple[str, ...] = (
     "eval",
     "report",
     "perceive",
+    "vlm_bench",
     "serve",
     "models",
 )

@@ -91,6 +91,9 @@ class OpenAIReasonerConfig:
         box_units: How the model's box numbers are read: ``"auto"`` (default; the prompt asks
             for 0-1000), ``"norm1000"``, ``"fraction"`` or ``"pixels"`` (of the image sent,
             for models that answer in input pixels).
+        family: A VLM family of :data:`optisight.reasoning.chat_templates.FAMILIES`
+            (``qwen3_5``, ``smolvlm`` ...); when set, ``image_max_side`` is that family's
+            configured size. Empty (default): ``image_max_side`` as given.
     """
 
     base_url: str = "http://127.0.0.1:8000/v1"
@@ -108,8 +111,13 @@ class OpenAIReasonerConfig:
     response_format: str = "json_schema"
     fallback_action: NextAction = NextAction.SCAN_AROUND
     box_units: str = "auto"
+    family: str = ""
 
     def __post_init__(self) -> None:
+        if self.family:
+            from optisight.reasoning.chat_templates import family
+
+            object.__setattr__(self, "image_max_side", family(self.family).image_max_side)
         if not self.base_url.startswith(("http://", "https://")):
             raise ConfigError(
                 f"base_url must start with http:// or https://, got {self.base_url!r}"
