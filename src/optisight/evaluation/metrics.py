@@ -90,7 +90,8 @@ def compute_metrics(
         reasoner_requests=len(replies),
         parse_failures=sum(1 for r in replies if not r.get("parse_ok") and not r.get("error")),
         reasoner_errors=sum(1 for r in replies if r.get("error")),
-        grounder_calls=len(grounds),
+        # the FSM's own calls plus those a reasoner made for its replies (the heuristic's)
+        grounder_calls=len(grounds) + sum(int(r.get("grounder_calls") or 0) for r in replies),
         grounder_errors=sum(1 for g in grounds if g.get("error")),
         min_obstacle_clearance_m=None if min_obj is None else round(min_obj, 4),
         min_surface_clearance_m=None if min_surf is None else round(min_surf, 4),

@@ -59,7 +59,7 @@ class EpisodeMetrics:
         reasoner_requests: All reasoner requests, VLM or not.
         parse_failures: Reasoner replies that could not be parsed.
         reasoner_errors: Reasoner requests that failed (timeouts, server down ...).
-        grounder_calls: Grounder invocations.
+        grounder_calls: Grounder invocations (the FSM's and the reasoner's own).
         grounder_errors: Grounder invocations that failed.
         min_obstacle_clearance_m: Smallest true distance (oracle) from the robot centre to any
             furniture/obstacle surface along the trajectory (``None`` if the scene has none).
