@@ -94,6 +94,8 @@ class Handler(BaseHTTPRequestHandler):
     def _respond(self, scenario: str, n: int, body: dict[str, Any]) -> None:
         if scenario == "good":
             self._send(200, _completion(json.dumps(GOOD)))
+        elif scenario == "mark":  # set-of-marks: names mark 2 of those offered
+            self._send(200, _completion(json.dumps({**GOOD, "mark": "#2"})))
         elif scenario == "fenced":
             self._send(200, _completion(f"Sure.\n```json\n{json.dumps(GOOD)}\n```"))
         elif scenario == "prose":

@@ -307,3 +307,28 @@ def test_config_from_env_and_registry(monkeypatch: pytest.MonkeyPatch) -> None:
     over.close()
     with pytest.raises(ConfigError, match="unknown OpenAIReasonerConfig option"):
         OpenAIReasoner(cfg, temprature=0.2)
+
+
+def test_marks_are_drawn_on_the_sent_image_offered_in_the_schema_and_read_back(
+    stub_url: str,
+) -> None:
+    from optisight.reasoning.marks import MARK_COLOURS
+    from optisight.types import Mark
+
+    marks = (Mark(1, "opening", (40, 60, 200, 400)), Mark(2, "doorway", (300, 50, 420, 420)))
+    ep = Endpoint(stub_url, "mark")
+    with _reasoner(ep, image_max_side=640) as reasoner:
+        reply = reasoner.ask("search", _observation(), ReasonerContext(marks=marks))
+    assert reply.parse_ok and reply.mark == 2 and reply.target_visible
+    assert (reply.tokens_in, reply.tokens_out) == (1, 1)
+    [req] = ep.requests()
+    body = req["body"]
+    schema = body["response_format"]["json_schema"]["schema"]
+    assert schema["properties"]["mark"]["enum"] == [0, 1, 2, None]
+    assert "mark 2: doorway" in body["messages"][1]["content"][0]["text"]
+    url = body["messages"][1]["content"][1]["image_url"]["url"]
+    sent = np.asarray(Image.open(io.BytesIO(base64.b64decode(url.split(",", 1)[1]))))
+    # mark 2's outline (right edge, mid-height) carries its colour, within JPEG error
+    assert np.abs(sent[235, 420].astype(int) - MARK_COLOURS[1]).max() < 60
+    plain = _observation().rgb[235, 420].astype(int)
+    assert np.abs(plain - MARK_COLOURS[1]).max() > 60
