@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -114,6 +115,45 @@ def _iou(a: Sequence[float], b: Sequence[float]) -> float:
     inter = ix * iy
     union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
     return inter / union if union > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class MarkedCandidates:
+    """Marks and the detection behind each, so the FSM can pursue the mark a reasoner chose.
+
+    Attributes:
+        marks: The marks, numbered 1..n left to right (``ReasonerContext.marks``).
+        detections: Mark id -> the detection it was made from (mask, plane, floor centre).
+    """
+
+    marks: tuple[Mark, ...]
+    detections: dict[int, Detection]
+
+    def detection(self, mark_id: int | None) -> Detection | None:
+        """The detection of ``mark_id`` (``Reply.mark``), or ``None`` for none / unknown."""
+        return None if mark_id is None else self.detections.get(int(mark_id))
+
+
+def propose_marks(
+    observation: Observation,
+    detections: Sequence[Detection],
+    *,
+    dead_ends_xy: Sequence[Sequence[float]] = (),
+    dead_end_radius_m: float = 0.6,
+    max_marks: int = 6,
+    min_box_px: float = 4.0,
+) -> MarkedCandidates:
+    """:func:`marks_from_detections` plus the detection behind each mark."""
+    marks = marks_from_detections(
+        observation,
+        detections,
+        dead_ends_xy=dead_ends_xy,
+        dead_end_radius_m=dead_end_radius_m,
+        max_marks=max_marks,
+        min_box_px=min_box_px,
+    )
+    by_box = {d.box_xyxy: d for d in detections}
+    return MarkedCandidates(marks, {m.id: by_box[m.box_xyxy] for m in marks})
 
 
 def marks_from_detections(

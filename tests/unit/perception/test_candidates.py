@@ -72,3 +72,15 @@ def test_kinds_and_facts_on_edge_cases(closet_view: Observation) -> None:
     facts = depth_facts(closet_view, (0, 0, 3, 3))
     assert set(facts) >= {"distance_m", "depth_beyond_m", "width_m", "bearing_left_deg"}
     assert facts["bearing_left_deg"] > 0  # the top-left corner lies left of the axis
+
+
+def test_the_chosen_mark_leads_back_to_its_detection(closet_view: Observation) -> None:
+    from optisight.perception.candidates import propose_marks
+
+    dets = SimSemanticGrounder().detect(closet_view, ["doorway", "closet door"])
+    proposed = propose_marks(closet_view, dets)
+    assert [m.id for m in proposed.marks] == sorted(proposed.detections)
+    for m in proposed.marks:
+        det = proposed.detection(m.id)
+        assert det is not None and det.box_xyxy == m.box_xyxy
+    assert proposed.detection(None) is None and proposed.detection(99) is None
