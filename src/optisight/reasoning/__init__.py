@@ -15,6 +15,7 @@ from optisight.reasoning.base import (
     Reasoner,
     ReasonerContext,
     make_reasoner,
+    reasoner_is_oracle,
     reasoner_names,
 )
 from optisight.reasoning.parse import ParsedReply, parse_reply
@@ -33,6 +34,11 @@ _LAZY = {
     "OpenAIReasonerConfig": "optisight.reasoning.openai_client",
     "AsyncReasoner": "optisight.reasoning.async_reasoner",
     "Ticket": "optisight.reasoning.async_reasoner",
+    "OracleReasoner": "optisight.reasoning.oracle",
+    "OracleReasonerConfig": "optisight.reasoning.oracle",
+    "RandomReasoner": "optisight.reasoning.random_reasoner",
+    "draw_marks": "optisight.reasoning.marks",
+    "FAMILIES": "optisight.reasoning.chat_templates",
 }
 
 __all__ = [
@@ -49,6 +55,7 @@ __all__ = [
     "load_template",
     "make_reasoner",
     "parse_reply",
+    "reasoner_is_oracle",
     "reasoner_names",
     "render_prompt",
     *_LAZY,
