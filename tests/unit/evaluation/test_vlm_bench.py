@@ -24,7 +24,7 @@ def test_the_dataset_is_a_seeded_sample_of_decision_point_views() -> None:
     other = BenchConfig(suites=("smoke",), seeds=(0,), frames=10, seed=1)
     assert ids != [s.frame_id for s in frame_specs(other)]
     everything = frame_specs(BenchConfig(suites=("smoke",), seeds=(0,), frames=0))
-    assert len(everything) == 3 * 3 * 4  # scenarios x path points x headings
+    assert len(everything) == 3 * 3 * 5  # scenarios x path points x headings
 
 
 def test_frames_carry_marks_and_consistent_truth() -> None:

@@ -1,8 +1,9 @@
 """The decision-point frames of ``vlm-bench``: where the camera stands, what is marked, the truth.
 
 A frame is a view the FSM would ask about: the robot at a point of the way out (the start, or
-part-way along the oracle's shortest path) facing one of four directions (the start heading
-plus 0/90/180/270 deg, with a seeded jitter), as at the end of each 90-degree search sweep.
+part-way along the oracle's shortest path) facing one of four directions (the path heading
+plus 0/90/180/270 deg, as at the end of each 90-degree search sweep) or roughly toward the exit
+(so that many frames show it beside its distractors), each with a seeded jitter.
 Candidates are marked the way an open-vocabulary door detector would propose them: every
 door-like opening in view (doorways, closet doors, door paintings, mirrors, windows) becomes a
 mark of kind ``opening`` (unclassified: telling them apart is the reasoner's job), numbered left
@@ -37,8 +38,8 @@ from optisight.types import Mark, Observation, Pose
 PATH_FRACTIONS: tuple[float, ...] = (0.0, 0.35, 0.7)
 """Where along the oracle's shortest path the robot stands (share of the path length)."""
 
-HEADINGS_DEG: tuple[float, ...] = (0.0, 90.0, 180.0, 270.0)
-"""Headings relative to the path direction at that point."""
+HEADINGS_DEG: tuple[float | None, ...] = (0.0, 90.0, 180.0, 270.0, None)
+"""Headings relative to the path direction at that point; ``None``: toward the exit centre."""
 
 MIN_VISIBLE_SAMPLES = 4
 """Unoccluded samples (of 9 x 9 on the opening quad) that make an opening visible or marked."""
@@ -173,6 +174,7 @@ def frame_specs(config: BenchConfig) -> list[FrameSpec]:
         for scenario in get_suite(suite):
             for seed in config.seeds:
                 start = scenario.start_pose(seed)
+                exit_xy, _, _ = scenario.scene(seed).exit_threshold()
                 oracle = Oracle(
                     scenario.scene(seed),
                     resolution_m=0.1,
@@ -186,8 +188,12 @@ def frame_specs(config: BenchConfig) -> list[FrameSpec]:
                         (start.xy, start.yaw_rad) if fraction == 0 else _point_along(path, fraction)
                     )
                     for k, rel_deg in enumerate(HEADINGS_DEG):
-                        jitter = rng.uniform(-1, 1) * config.heading_jitter_deg
-                        yaw = heading + math.radians(rel_deg + jitter)
+                        jitter = math.radians(rng.uniform(-1, 1) * config.heading_jitter_deg)
+                        if rel_deg is None:
+                            to_exit = np.asarray(exit_xy) - np.asarray(xy)
+                            yaw = math.atan2(to_exit[1], to_exit[0]) + jitter
+                        else:
+                            yaw = heading + math.radians(rel_deg) + jitter
                         fid = f"{scenario.id}_s{seed}_p{round(100 * fraction):02d}_h{k}"
                         pose = Pose(float(xy[0]), float(xy[1]), yaw)
                         specs.append(FrameSpec(fid, scenario, seed, pose, fraction))
