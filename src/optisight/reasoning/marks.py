@@ -11,13 +11,17 @@ facts) in the prompt; :func:`read_mark` reads the reply's ``mark`` field (``2``,
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
+from optisight.reasoning.schema import NextAction
 from optisight.types import Mark
+
+_P = TypeVar("_P")
 
 MARK_COLOURS: tuple[tuple[int, int, int], ...] = (
     (255, 32, 32),
@@ -159,3 +163,24 @@ def draw_marks(rgb: np.ndarray, marks: Sequence[Mark], line_px: int = 0) -> np.n
         draw.rectangle((left, top, left + tag_w, top + tag_h), fill=colour)
         draw.text((left + 3 - tx0, top + 3 - ty0), label, fill=(0, 0, 0), font=font)
     return np.asarray(image).copy()
+
+
+def check_offered_mark(parsed: _P, offered: frozenset[int], fallback: NextAction) -> _P:
+    """Reject a parsed reply's mark id that was not offered: the reply becomes the fallback
+    (``parse_ok=False``) with a note; with no marks offered the mark is only dropped.
+
+    ``parsed`` is a dataclass with ``mark``, ``notes``, ``next_action`` and ``parse_ok``
+    (:class:`~optisight.reasoning.parse.ParsedReply`).
+    """
+    mark = getattr(parsed, "mark", None)
+    notes = tuple(getattr(parsed, "notes", ()))
+    if mark is None or mark in offered:
+        return parsed
+    if not offered:
+        note = f"mark {mark} ignored: no marks were offered"
+        return dataclasses.replace(parsed, mark=None, notes=(*notes, note))  # type: ignore[type-var]
+    ids = ", ".join(str(i) for i in sorted(offered))
+    note = f"mark {mark} was not offered (offered: {ids}); using {fallback.value}"
+    return dataclasses.replace(  # type: ignore[type-var]
+        parsed, mark=None, next_action=fallback, parse_ok=False, notes=(*notes, note)
+    )

@@ -293,23 +293,7 @@ class OpenAIReasoner:
             image_format=cfg.image_format,
             jpeg_quality=cfg.jpeg_quality,
         )
-        body: dict[str, Any] = {
-            "model": self.resolve_model(),
-            "messages": [
-                {"role": "system", "content": prompt.system},
-                {
-                    "role": "user",
-                    "content": [
-                        {"type": "text", "text": prompt.user},
-                        {"type": "image_url", "image_url": {"url": data_url}},
-                    ],
-                },
-            ],
-            "temperature": cfg.temperature,
-            "seed": cfg.seed,
-            "max_tokens": cfg.max_tokens,
-            "stream": False,
-        }
+        body = self._body(prompt.system, prompt.user, data_url)
         payload, attempts = self._post_completion(body, prompt.mark_ids)
         text = completion_text(payload)
         parsed = parse_reply(
@@ -339,6 +323,27 @@ class OpenAIReasoner:
             tokens_in=_usage(payload, "prompt_tokens"),
             tokens_out=_usage(payload, "completion_tokens"),
         )
+
+    def _body(self, system: str, user: str, data_url: str) -> dict[str, Any]:
+        """The chat-completions request body (without ``response_format``)."""
+        cfg = self.config
+        return {
+            "model": self.resolve_model(),
+            "messages": [
+                {"role": "system", "content": system},
+                {
+                    "role": "user",
+                    "content": [
+                        {"type": "text", "text": user},
+                        {"type": "image_url", "image_url": {"url": data_url}},
+                    ],
+                },
+            ],
+            "temperature": cfg.temperature,
+            "seed": cfg.seed,
+            "max_tokens": cfg.max_tokens,
+            "stream": False,
+        }
 
     def _response_format(self, mark_ids: tuple[int, ...] = ()) -> dict[str, Any] | None:
         if not self._response_format_supported:

@@ -23,7 +23,6 @@ never raises on any input string.
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import re
 from collections.abc import Iterable, Mapping
@@ -37,7 +36,7 @@ from optisight.reasoning.json_extract import (
     loads_lenient,
     loads_strict,
 )
-from optisight.reasoning.marks import read_bare_mark, read_mark
+from optisight.reasoning.marks import check_offered_mark, read_bare_mark, read_mark
 from optisight.reasoning.schema import (
     BOX_UNITS,
     NextAction,
@@ -173,7 +172,8 @@ def parse_reply(
     boxes = _BoxReader(image_size, box_units)
     offered = frozenset(int(m) for m in marks)
     try:
-        return _check_mark(_parse(text, allowed_set, fallback, boxes, offered), offered, fallback)
+        parsed = _parse(text, allowed_set, fallback, boxes, offered)
+        return check_offered_mark(parsed, offered, fallback)
     except Exception as exc:  # the last line of defence: parsing must never crash the loop
         log.warning("reply parser failed on its input (%s); using the fallback", exc)
         return _fallback(fallback, f"parser error: {type(exc).__name__}")
@@ -296,20 +296,6 @@ def _finish(
         notes=tuple(notes),
         mark=mark,
         target_phrase=f.phrase if visible else None,
-    )
-
-
-def _check_mark(parsed: ParsedReply, offered: frozenset[int], fallback: NextAction) -> ParsedReply:
-    """Reject a mark id that was not offered: the reply becomes the fallback, with a note."""
-    if parsed.mark is None or parsed.mark in offered:
-        return parsed
-    if not offered:
-        note = f"mark {parsed.mark} ignored: no marks were offered"
-        return dataclasses.replace(parsed, mark=None, notes=(*parsed.notes, note))
-    ids = ", ".join(str(i) for i in sorted(offered))
-    note = f"mark {parsed.mark} was not offered (offered: {ids}); using {fallback.value}"
-    return dataclasses.replace(
-        parsed, mark=None, next_action=fallback, parse_ok=False, notes=(*parsed.notes, note)
     )
 
 

@@ -184,31 +184,25 @@ def _cell(stats: Mapping[str, Any] | None) -> str:
 def markdown_table(summary: Mapping[str, Any], title: str) -> str:
     """The summary as Markdown: the headline figures, then accuracy per category and tag."""
     lat, tok = summary["latency_s"], summary["tokens"]
+    overall = {
+        "accuracy": summary["accuracy"],
+        "n": sum(q["n"] for q in summary["questions"].values()),
+    }
     lines = [
         f"# {title}",
         "",
-        f"Accuracy over all questions: **{_cell({'accuracy': summary['accuracy'], 'n': sum(q['n'] for q in summary['questions'].values())})}**; "  # noqa: E501
-        f"frames {summary['frames']}, parse failures {summary['parse_failures']} "
-        f"({summary['parse_failure_rate']}), errors {summary['errors']}; latency p50 "
-        f"{lat['p50']} s, p95 {lat['p95']} s; tokens in/out {tok['in_total']}/{tok['out_total']}.",
+        f"Accuracy over all questions: **{_cell(overall)}**; frames {summary['frames']}, "
+        f"parse failures {summary['parse_failures']} ({summary['parse_failure_rate']}), "
+        f"errors {summary['errors']}; latency p50 {lat['p50']} s, p95 {lat['p95']} s; "
+        f"tokens in/out {tok['in_total']}/{tok['out_total']}.",
         "",
         "| group | " + " | ".join(QUESTIONS) + " | all |",
         "|---|" + "---|" * (len(QUESTIONS) + 1),
         "| **all** | "
         + " | ".join(_cell(summary["questions"][q]) for q in QUESTIONS)
-        + " | "
-        + _cell(
-            {
-                "accuracy": summary["accuracy"],
-                "n": sum(q["n"] for q in summary["questions"].values()),
-            }
-        )
-        + " |",
+        + f" | {_cell(overall)} |",
     ]
     for g, qs in summary["groups"].items():
-        lines.append(
-            f"| {g} | "
-            + " | ".join(_cell(qs.get(q)) for q in QUESTIONS)
-            + f" | {_cell(qs.get('all'))} |"
-        )
+        cells = " | ".join(_cell(qs.get(q)) for q in QUESTIONS)
+        lines.append(f"| {g} | {cells} | {_cell(qs.get('all'))} |")
     return "\n".join(lines) + "\n"
