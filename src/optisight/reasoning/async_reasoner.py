@@ -98,6 +98,11 @@ class AsyncReasoner:
         return self.reasoner.uses_vlm
 
     @property
+    def is_oracle(self) -> bool:
+        """Whether the wrapped reasoner answers from ground truth."""
+        return bool(getattr(self.reasoner, "is_oracle", False))
+
+    @property
     def in_flight(self) -> bool:
         """True while a request is running."""
         with self._lock:
