@@ -51,10 +51,15 @@ class RunConfig:
     video: bool = False
 
     def resolved(self) -> RunConfig:
-        """The config with derived settings filled in (segmentation only for the oracle)."""
+        """The config with derived settings filled in (segmentation only for the oracles)."""
         from optisight.perception.base import backend_is_oracle
+        from optisight.reasoning.base import reasoner_is_oracle
 
-        needs_gt = backend_is_oracle(self.grounder) or backend_is_oracle(self.fallback_grounder)
+        needs_gt = (
+            backend_is_oracle(self.grounder)
+            or backend_is_oracle(self.fallback_grounder)
+            or reasoner_is_oracle(self.reasoner)
+        )
         if self.sim_config.render_segmentation != needs_gt:
             return replace(self, sim_config=replace(self.sim_config, render_segmentation=needs_gt))
         return self

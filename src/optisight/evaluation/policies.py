@@ -23,7 +23,7 @@ from optisight.agent.registry import (
 from optisight.evaluation.config import RunConfig
 from optisight.evaluation.metrics import MetricsOracle
 from optisight.perception.base import Grounder, make_grounder
-from optisight.reasoning.base import Reasoner, make_reasoner
+from optisight.reasoning.base import EPISODE_SEEDED_REASONERS, Reasoner, make_reasoner
 from optisight.scenarios.scenario import Scenario
 
 
@@ -37,9 +37,17 @@ def build_grounder(cfg: RunConfig) -> Grounder:
     return FallbackGrounder(primary, make_grounder(cfg.fallback_grounder))
 
 
-def build_reasoner(cfg: RunConfig, grounder: Grounder | None) -> Reasoner:
-    """The configured reasoner; its registry factory decides whether it uses ``grounder``."""
-    return make_reasoner(cfg.reasoner, grounder=grounder, **cfg.reasoner_options)
+def build_reasoner(
+    cfg: RunConfig, grounder: Grounder | None, episode: tuple[str, int] | None = None
+) -> Reasoner:
+    """The configured reasoner; its registry factory decides whether it uses ``grounder``.
+    A reasoner seeded per episode (``random``) gets ``scenario_id`` and ``seed`` from
+    ``episode`` unless its options set them."""
+    options = dict(cfg.reasoner_options)
+    if episode is not None and cfg.reasoner in EPISODE_SEEDED_REASONERS:
+        options.setdefault("scenario_id", episode[0])
+        options.setdefault("seed", episode[1])
+    return make_reasoner(cfg.reasoner, grounder=grounder, **options)
 
 
 @dataclass
@@ -48,6 +56,7 @@ class RunComponents:
     :class:`~optisight.agent.registry.Components`)."""
 
     config: RunConfig
+    episode: tuple[str, int] | None = None
     _grounder: Grounder | None = field(default=None, init=False)
     _reasoner: Reasoner | None = field(default=None, init=False)
 
@@ -60,7 +69,7 @@ class RunComponents:
     def reasoner(self) -> Reasoner:
         """The configured reasoner (built once; the heuristic one answers from the grounder)."""
         if self._reasoner is None:
-            self._reasoner = build_reasoner(self.config, self.grounder())
+            self._reasoner = build_reasoner(self.config, self.grounder(), self.episode)
         return self._reasoner
 
     @property
@@ -106,7 +115,7 @@ def build_policy(
 ) -> tuple[Policy, RunComponents]:
     """The policy named by ``cfg.agent``, through the registry, and the roles it was given;
     the oracle is handed over only if the policy is declared privileged."""
-    components = RunComponents(cfg)
+    components = RunComponents(cfg, (scenario.id, seed))
     privileged = None
     if policy_spec(cfg.agent).privileged:
         privileged = privileged_inputs(cfg, scenario, seed, oracle)

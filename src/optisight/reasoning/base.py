@@ -160,6 +160,11 @@ REASONERS: dict[str, ReasonerFactory] = {
 }
 """Registry: name -> factory (see :data:`ReasonerFactory`); each imports its backend on use."""
 
+EPISODE_SEEDED_REASONERS = frozenset({"random"})
+"""Reasoners whose factory takes ``scenario_id`` and ``seed`` (the run builds them per
+episode with those filled in)."""
+
+
 def reasoner_is_oracle(name: str | None) -> bool:
     """Whether the reasoner registered as ``name`` answers from ground truth (its class's
     ``is_oracle``, imported lazily); ``False`` for unknown names.
