@@ -332,3 +332,13 @@ def test_marks_are_drawn_on_the_sent_image_offered_in_the_schema_and_read_back(
     assert np.abs(sent[235, 420].astype(int) - MARK_COLOURS[1]).max() < 60
     plain = _observation().rgb[235, 420].astype(int)
     assert np.abs(plain - MARK_COLOURS[1]).max() > 60
+
+
+def test_a_vlm_family_sets_the_image_size_sent() -> None:
+    from optisight.reasoning.chat_templates import FAMILIES
+
+    for name, fam in FAMILIES.items():
+        assert OpenAIReasonerConfig(family=name).image_max_side == fam.image_max_side
+    assert OpenAIReasonerConfig(family="smolvlm", image_max_side=100).image_max_side == 512
+    with pytest.raises(ConfigError, match="unknown VLM family 'llava'"):
+        OpenAIReasonerConfig(family="llava")

@@ -42,6 +42,12 @@ def register(subparsers: Any) -> None:
         help="OpenAI-compatible base URL, e.g. http://127.0.0.1:8000/v1 (openai)",
     )
     p.add_argument("--vlm-model", default=None, help="model name the server serves (openai)")
+    p.add_argument(
+        "--vlm-family",
+        default=None,
+        help="VLM family (qwen3_5, qwen3_vl, qwen2_5_vl, smolvlm, moondream): sends "
+        "its configured image size (openai)",
+    )
     p.add_argument("--out", type=Path, default=None, help="folder for summary.json/.md")
     p.add_argument(
         "--export",
@@ -89,10 +95,15 @@ def _reasoner(args: argparse.Namespace) -> Any:
 
     name = args.reasoner
     if name == "openai":
-        options = {"base_url": args.vlm_url, "model": args.vlm_model, "api_key": args.token}
+        options = {
+            "base_url": args.vlm_url,
+            "model": args.vlm_model,
+            "api_key": args.token,
+            "family": args.vlm_family,
+        }
         return make_reasoner("openai", **{k: v for k, v in options.items() if v is not None})
-    if args.vlm_url or args.vlm_model:
-        raise ConfigError("--vlm-url/--vlm-model need --reasoner openai")
+    if args.vlm_url or args.vlm_model or args.vlm_family:
+        raise ConfigError("--vlm-url/--vlm-model/--vlm-family need --reasoner openai")
     if name == "random":
         return make_reasoner("random", scenario_id="vlm-bench", seed=args.seed)
     if name == "heuristic":
