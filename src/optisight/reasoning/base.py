@@ -147,8 +147,9 @@ def _random(grounder: DetectionSource | None, **options: Any) -> Reasoner:
 
     unknown = sorted(set(options) - {"seed", "scenario_id"})
     if unknown:
-        raise ConfigError(f"unknown random reasoner option(s) {', '.join(unknown)}; valid: "
-                          "scenario_id, seed")
+        raise ConfigError(
+            f"unknown random reasoner option(s) {', '.join(unknown)}; valid: scenario_id, seed"
+        )
     return RandomReasoner(**options)
 
 

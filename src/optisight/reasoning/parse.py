@@ -265,9 +265,7 @@ def _finish(
         notes.append(f"mark unreadable: {str(f.mark_value)[:40]!r}; ignored")
     visible = f.visible
     if visible is None:
-        visible = (
-            f.box is not None or mark is not None or f.action is NextAction.APPROACH_TARGET
-        )
+        visible = f.box is not None or mark is not None or f.action is NextAction.APPROACH_TARGET
         notes.append(f"target_visible missing; inferred {str(visible).lower()}")
     if not visible and mark is not None:
         mark = None
