@@ -9,6 +9,12 @@ history is kept or sent. Backends are chosen by short registry names (see
   (``used_vlm=False``).
 * ``openai`` — any OpenAI-compatible chat-completions server (the OptiSight server, vLLM,
   Ollama, llama.cpp, LM Studio).
+* ``oracle`` — ORACLE: answers from simulator ground truth (``is_oracle=True``); the bound a
+  perfect VLM reaches.
+* ``random`` — a uniformly random valid answer, seeded per (scenario, seed) via the options
+  ``scenario_id=`` and ``seed=``; the floor.
+
+Every reasoner class states ``is_oracle``; reports read it (:func:`reasoner_is_oracle`).
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from optisight.errors import ConfigError
 from optisight.reasoning.schema import NextAction, Reply
-from optisight.types import Detection, Observation
+from optisight.types import Detection, Mark, Observation
 
 DEFAULT_GOAL = "Get out of the room"
 """The paper's instruction."""
@@ -40,6 +46,9 @@ class ReasonerContext:
         image_size: ``(width, height)`` of the observation in pixels, if the caller knows it.
         allowed_actions: Commands allowed in this state; empty means the state's default set
             (:data:`optisight.reasoning.prompts.DEFAULT_ALLOWED_ACTIONS`).
+        marks: Set-of-marks candidates (ids unique, boxes in pixels of the observation), drawn
+            on the image and listed in the prompt; the reply's ``mark`` names one of them.
+            Build them with ``optisight.perception.candidates.marks_from_detections``.
     """
 
     goal: str = DEFAULT_GOAL
@@ -49,8 +58,16 @@ class ReasonerContext:
     hints: Mapping[str, Any] = field(default_factory=dict)
     image_size: tuple[int, int] | None = None
     allowed_actions: tuple[NextAction, ...] = ()
+    marks: tuple[Mark, ...] = ()
 
     def __post_init__(self) -> None:
+        marks = tuple(self.marks)
+        if any(not isinstance(m, Mark) for m in marks):
+            raise ConfigError("ReasonerContext.marks must hold optisight.types.Mark values")
+        ids = [m.id for m in marks]
+        if len(set(ids)) != len(ids):
+            raise ConfigError(f"ReasonerContext.marks: mark ids must be unique, got {ids}")
+        object.__setattr__(self, "marks", marks)
         object.__setattr__(self, "last_actions", tuple(str(a) for a in self.last_actions))
         try:
             allowed = tuple(NextAction.coerce(a) for a in self.allowed_actions)
@@ -66,10 +83,12 @@ class Reasoner(Protocol):
     Attributes:
         name: The registry name of the backend.
         uses_vlm: True if a vision-language model answers (False for the heuristic).
+        is_oracle: True if it answers from ground truth (the ``oracle`` reasoner).
     """
 
     name: str
     uses_vlm: bool
+    is_oracle: bool
 
     def ask(self, state: str, observation: Observation, context: ReasonerContext) -> Reply:
         """The reply for ``observation`` in FSM state ``state``.
@@ -115,8 +134,59 @@ def _openai(grounder: DetectionSource | None, **options: Any) -> Reasoner:
     return OpenAIReasoner(**options)
 
 
-REASONERS: dict[str, ReasonerFactory] = {"heuristic": _heuristic, "openai": _openai}
+def _oracle(grounder: DetectionSource | None, **options: Any) -> Reasoner:
+    """The ORACLE reasoner (ground truth); it does not use ``grounder``."""
+    from optisight.reasoning.oracle import OracleReasoner
+
+    return OracleReasoner(**options)
+
+
+def _random(grounder: DetectionSource | None, **options: Any) -> Reasoner:
+    """The ``random`` reasoner; options ``seed`` and ``scenario_id`` select its stream."""
+    from optisight.reasoning.random_reasoner import RandomReasoner
+
+    unknown = sorted(set(options) - {"seed", "scenario_id"})
+    if unknown:
+        raise ConfigError(
+            f"unknown random reasoner option(s) {', '.join(unknown)}; valid: scenario_id, seed"
+        )
+    return RandomReasoner(**options)
+
+
+REASONERS: dict[str, ReasonerFactory] = {
+    "heuristic": _heuristic,
+    "openai": _openai,
+    "oracle": _oracle,
+    "random": _random,
+}
 """Registry: name -> factory (see :data:`ReasonerFactory`); each imports its backend on use."""
+
+EPISODE_SEEDED_REASONERS = frozenset({"random"})
+"""Reasoners whose factory takes ``scenario_id`` and ``seed`` (the run builds them per
+episode with those filled in)."""
+
+
+def reasoner_is_oracle(name: str | None) -> bool:
+    """Whether the reasoner registered as ``name`` answers from ground truth (its class's
+    ``is_oracle``, imported lazily); ``False`` for unknown names.
+
+    >>> reasoner_is_oracle("oracle"), reasoner_is_oracle("heuristic"), reasoner_is_oracle(None)
+    (True, False, False)
+    """
+    if name not in _CLASS_PATHS:
+        return False
+    import importlib
+
+    module, cls = _CLASS_PATHS[str(name)]
+    return getattr(getattr(importlib.import_module(module), cls), "is_oracle", False) is True
+
+
+_CLASS_PATHS = {
+    "heuristic": ("optisight.reasoning.heuristic", "HeuristicReasoner"),
+    "openai": ("optisight.reasoning.openai_client", "OpenAIReasoner"),
+    "oracle": ("optisight.reasoning.oracle", "OracleReasoner"),
+    "random": ("optisight.reasoning.random_reasoner", "RandomReasoner"),
+}
 
 
 def reasoner_names() -> list[str]:

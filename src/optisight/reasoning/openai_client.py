@@ -3,9 +3,12 @@
 It POSTs ``{base_url}/chat/completions`` (``base_url`` like ``http://127.0.0.1:8000/v1``) with a
 system message and a user message holding the rendered prompt text and the camera image as a
 ``data:`` URL, greedy sampling settings, and — where the server supports it — a
-``response_format`` asking for :data:`~optisight.reasoning.schema.REPLY_JSON_SCHEMA`. A server
-that answers 400/422 naming ``response_format`` (some Ollama / llama.cpp builds) is asked again
-once without it, and the client remembers that for later requests.
+``response_format`` asking for :data:`~optisight.reasoning.schema.REPLY_JSON_SCHEMA`. When the
+context offers set-of-marks candidates, the image sent carries them (numbered boxes, see
+:func:`~optisight.reasoning.marks.draw_marks`), the prompt lists them and the schema restricts
+``mark`` to their ids. The ``usage`` the server reports becomes ``tokens_in`` /
+``tokens_out``. A server that answers 400/422 naming ``response_format`` (some Ollama /
+llama.cpp builds) is asked again once without it, and the client remembers that for later requests.
 
 Errors, after bounded retries (connect errors, timeouts, 429 and 5xx are retried with exponential
 backoff; nothing else is): connection failure -> :class:`~optisight.errors.RemoteUnavailable`,
@@ -33,6 +36,7 @@ from optisight.errors import (
     RemoteUnavailable,
 )
 from optisight.reasoning.base import ReasonerContext
+from optisight.reasoning.marks import draw_marks
 from optisight.reasoning.openai_wire import (
     completion_text,
     decode_completion,
@@ -43,7 +47,13 @@ from optisight.reasoning.openai_wire import (
 )
 from optisight.reasoning.parse import parse_reply
 from optisight.reasoning.prompts import render_prompt
-from optisight.reasoning.schema import BOX_UNITS, REPLY_JSON_SCHEMA, NextAction, Reply
+from optisight.reasoning.schema import (
+    BOX_UNITS,
+    REPLY_JSON_SCHEMA,
+    NextAction,
+    Reply,
+    reply_schema_for,
+)
 from optisight.retry import Retryable, RetryPolicy, call_with_retries
 from optisight.types import Observation
 
@@ -81,6 +91,9 @@ class OpenAIReasonerConfig:
         box_units: How the model's box numbers are read: ``"auto"`` (default; the prompt asks
             for 0-1000), ``"norm1000"``, ``"fraction"`` or ``"pixels"`` (of the image sent,
             for models that answer in input pixels).
+        family: A VLM family of :data:`optisight.reasoning.chat_templates.FAMILIES`
+            (``qwen3_5``, ``smolvlm`` ...); when set, ``image_max_side`` is that family's
+            configured size. Empty (default): ``image_max_side`` as given.
     """
 
     base_url: str = "http://127.0.0.1:8000/v1"
@@ -98,8 +111,13 @@ class OpenAIReasonerConfig:
     response_format: str = "json_schema"
     fallback_action: NextAction = NextAction.SCAN_AROUND
     box_units: str = "auto"
+    family: str = ""
 
     def __post_init__(self) -> None:
+        if self.family:
+            from optisight.reasoning.chat_templates import family
+
+            object.__setattr__(self, "image_max_side", family(self.family).image_max_side)
         if not self.base_url.startswith(("http://", "https://")):
             raise ConfigError(
                 f"base_url must start with http:// or https://, got {self.base_url!r}"
@@ -187,6 +205,7 @@ class OpenAIReasoner:
 
     name = "openai"
     uses_vlm = True
+    is_oracle = False
 
     def __init__(
         self,
@@ -267,30 +286,15 @@ class OpenAIReasoner:
         t0 = time.monotonic()
         prompt = render_prompt(state, context)
         cfg = self.config
+        rgb = draw_marks(observation.rgb, context.marks) if context.marks else observation.rgb
         data_url, sent_size = encode_image(
-            observation.rgb,
+            rgb,
             max_side=cfg.image_max_side,
             image_format=cfg.image_format,
             jpeg_quality=cfg.jpeg_quality,
         )
-        body: dict[str, Any] = {
-            "model": self.resolve_model(),
-            "messages": [
-                {"role": "system", "content": prompt.system},
-                {
-                    "role": "user",
-                    "content": [
-                        {"type": "text", "text": prompt.user},
-                        {"type": "image_url", "image_url": {"url": data_url}},
-                    ],
-                },
-            ],
-            "temperature": cfg.temperature,
-            "seed": cfg.seed,
-            "max_tokens": cfg.max_tokens,
-            "stream": False,
-        }
-        payload, attempts = self._post_completion(body)
+        body = self._body(prompt.system, prompt.user, data_url)
+        payload, attempts = self._post_completion(body, prompt.mark_ids)
         text = completion_text(payload)
         parsed = parse_reply(
             text,
@@ -298,6 +302,7 @@ class OpenAIReasoner:
             fallback_action=cfg.fallback_action,
             image_size=sent_size,
             box_units=cfg.box_units,
+            marks=prompt.mark_ids,
         )
         if not parsed.parse_ok:
             log.info(
@@ -315,16 +320,40 @@ class OpenAIReasoner:
             error=None,
             state=prompt.state,
             attempts=attempts,
+            tokens_in=_usage(payload, "prompt_tokens"),
+            tokens_out=_usage(payload, "completion_tokens"),
         )
 
-    def _response_format(self) -> dict[str, Any] | None:
+    def _body(self, system: str, user: str, data_url: str) -> dict[str, Any]:
+        """The chat-completions request body (without ``response_format``)."""
+        cfg = self.config
+        return {
+            "model": self.resolve_model(),
+            "messages": [
+                {"role": "system", "content": system},
+                {
+                    "role": "user",
+                    "content": [
+                        {"type": "text", "text": user},
+                        {"type": "image_url", "image_url": {"url": data_url}},
+                    ],
+                },
+            ],
+            "temperature": cfg.temperature,
+            "seed": cfg.seed,
+            "max_tokens": cfg.max_tokens,
+            "stream": False,
+        }
+
+    def _response_format(self, mark_ids: tuple[int, ...] = ()) -> dict[str, Any] | None:
         if not self._response_format_supported:
             return None
         if self.config.response_format == "json_object":
             return {"type": "json_object"}
+        schema = reply_schema_for(mark_ids) if mark_ids else REPLY_JSON_SCHEMA
         return {
             "type": "json_schema",
-            "json_schema": {"name": "optisight_reply", "schema": REPLY_JSON_SCHEMA, "strict": True},
+            "json_schema": {"name": "optisight_reply", "schema": schema, "strict": True},
         }
 
     def _headers(self) -> dict[str, str]:
@@ -333,7 +362,9 @@ class OpenAIReasoner:
             headers["Authorization"] = f"Bearer {self._api_key}"
         return headers
 
-    def _post_completion(self, body: dict[str, Any]) -> tuple[dict[str, Any], int]:
+    def _post_completion(
+        self, body: dict[str, Any], mark_ids: tuple[int, ...] = ()
+    ) -> tuple[dict[str, Any], int]:
         """POST with retries; returns the decoded completion and the number of requests made."""
         url = f"{self.config.base_url}/chat/completions"
         attempts = 0
@@ -341,7 +372,7 @@ class OpenAIReasoner:
         def attempt() -> dict[str, Any]:
             nonlocal attempts
             request_body = dict(body)
-            response_format = self._response_format()
+            response_format = self._response_format(mark_ids)
             if response_format is not None:
                 request_body["response_format"] = response_format
             attempts += 1
@@ -380,3 +411,10 @@ class OpenAIReasoner:
 
         policy = RetryPolicy(self.config.max_retries, self.config.retry_backoff_s)
         return call_with_retries(attempt, policy, what=f"request to {url}"), attempts
+
+
+def _usage(payload: dict[str, Any], key: str) -> int | None:
+    """``payload["usage"][key]`` as an int, or ``None`` if the server reported none."""
+    usage = payload.get("usage")
+    value = usage.get(key) if isinstance(usage, dict) else None
+    return int(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
