@@ -84,19 +84,21 @@ def instrument(timer: SectionTimer) -> None:
     timer.wrap(MujocoSimulator, "observe", "render")
     timer.wrap(MujocoSimulator, "step", "simulate")
     timer.wrap(MujocoSimulator, "reset", "setup")
-    _wrap_optional(timer, "optisight.perception.depth_geometry", "DepthGeometryGrounder",
-                   "detect", "grounding")
-    _wrap_optional(timer, "optisight.perception.sim_semantic", "SimSemanticGrounder", "detect",
-                   "grounding")
-    _wrap_optional(timer, "optisight.reasoning.heuristic", "HeuristicReasoner", "ask",
-                   "reasoning")
-    _wrap_optional(timer, "optisight.reasoning.openai_client", "OpenAIReasoner", "ask",
-                   "reasoning")
+    _wrap_optional(
+        timer, "optisight.perception.depth_geometry", "DepthGeometryGrounder", "detect", "grounding"
+    )
+    _wrap_optional(
+        timer, "optisight.perception.sim_semantic", "SimSemanticGrounder", "detect", "grounding"
+    )
+    _wrap_optional(timer, "optisight.reasoning.heuristic", "HeuristicReasoner", "ask", "reasoning")
+    _wrap_optional(timer, "optisight.reasoning.openai_client", "OpenAIReasoner", "ask", "reasoning")
     for name in ("integrate", "mark_obstacle", "mark_free"):
-        _wrap_optional(timer, "optisight.mapping.obstacle_map", "ObstacleMap", name,
-                       "mapping_planning")
-    _wrap_optional(timer, "optisight.planning.planner", "WaypointPlanner", "plan",
-                   "mapping_planning")
+        _wrap_optional(
+            timer, "optisight.mapping.obstacle_map", "ObstacleMap", name, "mapping_planning"
+        )
+    _wrap_optional(
+        timer, "optisight.planning.planner", "WaypointPlanner", "plan", "mapping_planning"
+    )
     _wrap_optional(timer, "optisight.agent.fsm", "OptiSightAgent", "act", "agent")
     for cls in (OraclePathPolicy, SpinAndGoPolicy, VlmEveryStepPolicy):
         timer.wrap(cls, "act", "agent")
@@ -135,8 +137,7 @@ def _timed_run(
     from optisight.evaluation.suite_runner import run_suite
 
     t0 = time.perf_counter()
-    recs = run_suite(scenarios, [0], cfg, out, workers=workers, progress=False,
-                     on_episode_end=hook)
+    recs = run_suite(scenarios, [0], cfg, out, workers=workers, progress=False, on_episode_end=hook)
     wall = time.perf_counter() - t0
     ok = [r for r in recs if r.metrics is not None]
     return {
@@ -179,30 +180,44 @@ def main(argv: list[str] | None = None) -> int:
         single = _timed_run(scenarios, cfg, 1, Path(tmp) / "w1", hook)
         pooled = _timed_run(scenarios, cfg, args.workers, Path(tmp) / "wn", hook)
     steps = max(1, single["steps"])
-    per_step = {k: round(1000.0 * v / steps, 3) for k, v in sorted(timer.totals.items())
-                if k not in ("setup", "metrics")}
+    per_step = {
+        k: round(1000.0 * v / steps, 3)
+        for k, v in sorted(timer.totals.items())
+        if k not in ("setup", "metrics")
+    }
     result = {
         "benchmark": "eval_throughput",
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
-                    "mujoco_gl": os.environ.get("MUJOCO_GL")},
-        "config": {"agent": cfg.agent, "grounder": cfg.grounder, "reasoner": cfg.reasoner,
-                   "width": cfg.sim_config.width, "height": cfg.sim_config.height,
-                   "artefacts": bool(hook)},
+        "machine": {
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "mujoco_gl": os.environ.get("MUJOCO_GL"),
+        },
+        "config": {
+            "agent": cfg.agent,
+            "grounder": cfg.grounder,
+            "reasoner": cfg.reasoner,
+            "width": cfg.sim_config.width,
+            "height": cfg.sim_config.height,
+            "artefacts": bool(hook),
+        },
         "scenarios": [s.id for s in scenarios],
         "seed": 0,
         "runs": [single, pooled],
         "speedup": round(pooled["episodes_per_min"] / max(single["episodes_per_min"], 1e-9), 2),
         "per_step_ms": per_step,
         "per_step_total_ms": round(sum(per_step.values()), 3),
-        "per_episode_s": {k: round(timer.totals[k] / max(1, single["episodes"]), 3)
-                          for k in ("setup", "metrics")},
+        "per_episode_s": {
+            k: round(timer.totals[k] / max(1, single["episodes"]), 3) for k in ("setup", "metrics")
+        },
     }
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         for r in result["runs"]:
-            print(f"{r['workers']} worker(s): {r['episodes_per_min']} episodes/min "
-                  f"({r['episodes']} episodes, {r['wall_s']} s, {r['errors']} errors)")
+            print(
+                f"{r['workers']} worker(s): {r['episodes_per_min']} episodes/min "
+                f"({r['episodes']} episodes, {r['wall_s']} s, {r['errors']} errors)"
+            )
         print("per step [ms]:", per_step)
     return 0
 

@@ -42,19 +42,30 @@ def main() -> None:
         sid = f"house-{r.name}-v1"
         ts, ds = zip(*(_draws(r, s, sid) for s in range(args.seeds)), strict=True)
         all_t.extend(ts)
-        rows.append({"scenario": sid, "mean_s": round(statistics.mean(ts), 3),
-                     "max_s": round(max(ts), 3), "mean_draws": statistics.mean(ds)})
-    print(json.dumps({
-        "benchmark": "house_generation",
-        "suite": args.suite,
-        "instances": len(all_t),
-        "mean_s_per_instance": round(float(np.mean(all_t)), 3),
-        "median_s_per_instance": round(float(np.median(all_t)), 3),
-        "max_s_per_instance": round(float(np.max(all_t)), 3),
-        "total_s": round(float(np.sum(all_t)), 1),
-        "python": platform.python_version(),
-        "scenarios": rows,
-    }, indent=1))
+        rows.append(
+            {
+                "scenario": sid,
+                "mean_s": round(statistics.mean(ts), 3),
+                "max_s": round(max(ts), 3),
+                "mean_draws": statistics.mean(ds),
+            }
+        )
+    print(
+        json.dumps(
+            {
+                "benchmark": "house_generation",
+                "suite": args.suite,
+                "instances": len(all_t),
+                "mean_s_per_instance": round(float(np.mean(all_t)), 3),
+                "median_s_per_instance": round(float(np.median(all_t)), 3),
+                "max_s_per_instance": round(float(np.max(all_t)), 3),
+                "total_s": round(float(np.sum(all_t)), 1),
+                "python": platform.python_version(),
+                "scenarios": rows,
+            },
+            indent=1,
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -41,12 +41,19 @@ def run(suite: str, seeds: int) -> dict[str, Any]:
             _, again_ms = _timed(lambda o=oracle, s=start: o.geodesic_distance_m(s))
             _, sealed_ms = _timed(lambda o=oracle, s=start: o.reachable(s, seal_exit=True))
             centre = spec.exit_threshold()[0]
-            rows.append({
-                "id": scenario.id, "seed": seed, "cells": int(np.prod(oracle.grid_shape)),
-                "build_ms": build_ms, "first_query_ms": first_ms, "cached_query_ms": again_ms,
-                "sealed_check_ms": sealed_ms, "geodesic_m": geo,
-                "geodesic_over_straight": geo / float(np.linalg.norm(centre - start)),
-            })
+            rows.append(
+                {
+                    "id": scenario.id,
+                    "seed": seed,
+                    "cells": int(np.prod(oracle.grid_shape)),
+                    "build_ms": build_ms,
+                    "first_query_ms": first_ms,
+                    "cached_query_ms": again_ms,
+                    "sealed_check_ms": sealed_ms,
+                    "geodesic_m": geo,
+                    "geodesic_over_straight": geo / float(np.linalg.norm(centre - start)),
+                }
+            )
 
     def stat(key: str) -> dict[str, float]:
         vals = [r[key] for r in rows]

@@ -63,15 +63,20 @@ def main() -> None:
         t2 = time.perf_counter()
         depth_t.append((t1 - t0) * 1000.0)
         rgb_t.append((t2 - t1) * 1000.0)
-    print(json.dumps({
-        "scenario": args.scenario,
-        "resolution": [EVAL_SIM_CONFIG.width, EVAL_SIM_CONFIG.height],
-        "frames": args.frames,
-        "observe_ms_ideal": round(ideal_ms, 2),
-        "observe_ms_realistic": round(real_ms, 2),
-        "depth_model_ms": round(statistics.median(depth_t), 2),
-        "rgb_model_ms": round(statistics.median(rgb_t), 2),
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "scenario": args.scenario,
+                "resolution": [EVAL_SIM_CONFIG.width, EVAL_SIM_CONFIG.height],
+                "frames": args.frames,
+                "observe_ms_ideal": round(ideal_ms, 2),
+                "observe_ms_realistic": round(real_ms, 2),
+                "depth_model_ms": round(statistics.median(depth_t), 2),
+                "rgb_model_ms": round(statistics.median(rgb_t), 2),
+            },
+            indent=2,
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -96,5 +96,7 @@ def test_trace_is_flushed_json_lines_with_reasons_and_metrics_hold_the_config(
     assert RunConfig.from_dict(saved["config"]) == cfg.resolved()
     assert saved["metrics"] == record.to_dict()["metrics"] and saved["error"] is None
     assert record.artefacts == {
-        "scenario": "scenario.json", "trace": "trace.jsonl", "metrics": "metrics.json"
+        "scenario": "scenario.json",
+        "trace": "trace.jsonl",
+        "metrics": "metrics.json",
     }

@@ -22,14 +22,24 @@ KEYS = {(s, seed) for s in SCENARIOS for seed in (0, 1)}
 
 def _env() -> dict[str, str]:
     env = dict(os.environ)
-    env.update(MUJOCO_GL="egl", RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0",
-               RAY_USAGE_STATS_ENABLED="0")
+    env.update(MUJOCO_GL="egl", RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0", RAY_USAGE_STATS_ENABLED="0")
     return env
 
 
 def _cmd(out: Path, *extra: str) -> list[str]:
-    cmd = [sys.executable, "-m", "optisight.cli.main", "eval", "--runs", "2", "--out", str(out),
-           "--agent", "oracle-path", "--no-progress"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "optisight.cli.main",
+        "eval",
+        "--runs",
+        "2",
+        "--out",
+        str(out),
+        "--agent",
+        "oracle-path",
+        "--no-progress",
+    ]
     for s in SCENARIOS:
         cmd += ["--scenario", s]
     return cmd + list(extra)
@@ -45,8 +55,13 @@ def _lines(out: Path) -> int:
 
 
 def _interrupt_after_first_record(out: Path) -> int:
-    proc = subprocess.Popen(_cmd(out, "--workers", "2"), env=_env(), text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        _cmd(out, "--workers", "2"),
+        env=_env(),
+        text=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     try:
         deadline = time.monotonic() + 90
         while _lines(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
@@ -65,8 +80,7 @@ def test_eval_interrupt_resume_refuse_ray_and_report(tmp_path):
     first = read_results(local)
     assert rc == 130, "^C must stop cleanly with exit code 130"
     assert 1 <= len(first) < len(KEYS)
-    kept = {r.key: (episode_dir(local, *r.key) / "trace.jsonl").stat().st_mtime_ns
-            for r in first}
+    kept = {r.key: (episode_dir(local, *r.key) / "trace.jsonl").stat().st_mtime_ns for r in first}
 
     done = _run(_cmd(local, "--workers", "2"))
     assert done.returncode == 0, done.stderr
@@ -94,8 +108,18 @@ def test_eval_interrupt_resume_refuse_ray_and_report(tmp_path):
         assert other.metrics.total_steps == r.metrics.total_steps
         assert other.config_hash == r.config_hash
 
-    rep = _run([sys.executable, "-m", "optisight.cli.main", "report", str(local),
-                "--format", "csv", "--compare-paper"])
+    rep = _run(
+        [
+            sys.executable,
+            "-m",
+            "optisight.cli.main",
+            "report",
+            str(local),
+            "--format",
+            "csv",
+            "--compare-paper",
+        ]
+    )
     assert rep.returncode == 0, rep.stderr
     recs = load_records(local)
     rows = {row[0]: row[1:] for row in csv.reader((local / "report.csv").open())}
@@ -119,8 +143,9 @@ def test_the_default_pipeline_runs_through_run_suite(tmp_path):
     from optisight.evaluation.trace import read_trace
     from optisight.scenarios.suites import get_scenario
 
-    (rec,) = run_suite([get_scenario(SCENARIOS[0])], [0], RunConfig(), tmp_path, workers=1,
-                       progress=False)
+    (rec,) = run_suite(
+        [get_scenario(SCENARIOS[0])], [0], RunConfig(), tmp_path, workers=1, progress=False
+    )
     assert rec.error is None, rec.error
     assert rec.agent == "optisight" and rec.metrics is not None
     events = read_trace(episode_dir(tmp_path, SCENARIOS[0], 0) / "trace.jsonl")

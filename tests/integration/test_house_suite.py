@@ -122,8 +122,24 @@ def test_glass_door_and_partition_are_in_view_and_solid() -> None:
 def test_cli_renders_a_multi_room_home(tmp_path: Path) -> None:
     out = tmp_path / "render"
     sid = "house-semantic-disambiguation-01-v1"
-    assert main(["scenarios", "render", sid, "--seed", "1", "--out", str(out),
-                 "--width", "160", "--height", "120"]) == 0
+    assert (
+        main(
+            [
+                "scenarios",
+                "render",
+                sid,
+                "--seed",
+                "1",
+                "--out",
+                str(out),
+                "--width",
+                "160",
+                "--height",
+                "120",
+            ]
+        )
+        == 0
+    )
     for name in ("topdown.png", "rgb.png", "depth.png"):
         img = np.asarray(Image.open(out / name))
         assert img.size > 0 and img.std() > 1.0, name

@@ -113,8 +113,21 @@ def _image(path: Path) -> np.ndarray:
 
 def test_cli_render_writes_real_images(tmp_path: Path) -> None:
     out = tmp_path / "r"
-    code = main(["scenarios", "render", "smoke-closet-door-v1", "--seed", "3", "--out", str(out),
-                 "--width", "96", "--height", "72"])
+    code = main(
+        [
+            "scenarios",
+            "render",
+            "smoke-closet-door-v1",
+            "--seed",
+            "3",
+            "--out",
+            str(out),
+            "--width",
+            "96",
+            "--height",
+            "72",
+        ]
+    )
     assert code == 0
     rgb = _image(out / "rgb.png")
     assert rgb.shape == (72, 96, 3) and rgb.std() > 5
@@ -129,8 +142,9 @@ def test_cli_render_writes_real_images(tmp_path: Path) -> None:
 
 
 def test_cli_render_suite_topdown_only(tmp_path: Path) -> None:
-    assert main(["scenarios", "render", "--suite", "smoke", "--out", str(tmp_path),
-                 "--no-sim"]) == 0
+    assert (
+        main(["scenarios", "render", "--suite", "smoke", "--out", str(tmp_path), "--no-sim"]) == 0
+    )
     for s in get_suite("smoke"):
         assert _image(tmp_path / s.id / "topdown.png").std() > 5
         assert not (tmp_path / s.id / "rgb.png").exists()

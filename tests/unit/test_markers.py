@@ -86,8 +86,16 @@ def test_torch_tests_skip_themselves_without_torch(tmp_path: Path) -> None:
 def test_folder_names_do_not_count_as_markers() -> None:
     """tests/unit/sim/habitat holds tests that need no habitat_sim: only the marker skips."""
     done = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider",
-         "tests/unit/sim/habitat/test_frames.py"],
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-rs",
+            "-p",
+            "no:cacheprovider",
+            "tests/unit/sim/habitat/test_frames.py",
+        ],
         cwd=ROOT,
         capture_output=True,
         text=True,

@@ -40,37 +40,84 @@ def register(subparsers: Any) -> None:
         "eval", help="run a suite of scenarios x runs (resumable) and write results.jsonl"
     )
     p.add_argument("--suite", default="paper24", help="suite name (default paper24)")
-    p.add_argument("--scenario", action="append", default=[], metavar="ID|FILE",
-                   help="run only this scenario id or file (repeatable; need not be in --suite)")
-    p.add_argument("--scenario-dir", type=Path, default=None, metavar="DIR",
-                   help="run every scenario file in DIR as the suite (instead of --suite)")
-    p.add_argument("--allow-any-path", action="store_true",
-                   help="let scenario files reference scenes outside their own folder tree")
-    p.add_argument("--runs", type=int, default=10,
-                   help="runs per scenario: its first N seeds (default 10)")
+    p.add_argument(
+        "--scenario",
+        action="append",
+        default=[],
+        metavar="ID|FILE",
+        help="run only this scenario id or file (repeatable; need not be in --suite)",
+    )
+    p.add_argument(
+        "--scenario-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="run every scenario file in DIR as the suite (instead of --suite)",
+    )
+    p.add_argument(
+        "--allow-any-path",
+        action="store_true",
+        help="let scenario files reference scenes outside their own folder tree",
+    )
+    p.add_argument(
+        "--runs", type=int, default=10, help="runs per scenario: its first N seeds (default 10)"
+    )
     p.add_argument("--out", type=Path, default=None, help="evaluation folder (required to run)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="parallel episodes (default: the number of CPU cores)")
-    p.add_argument("--executor", choices=("local", "ray"), default="local",
-                   help="local process pool (default) or Ray tasks")
-    p.add_argument("--ray-address", default=None,
-                   help="address of a running Ray cluster (default: start a local instance)")
-    p.add_argument("--retry-errors", action="store_true",
-                   help="run again the episodes that crashed in an earlier attempt")
-    p.add_argument("--force-new", action="store_true",
-                   help="move a previous evaluation in --out aside and start over")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="parallel episodes (default: the number of CPU cores)",
+    )
+    p.add_argument(
+        "--executor",
+        choices=("local", "ray"),
+        default="local",
+        help="local process pool (default) or Ray tasks",
+    )
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        help="address of a running Ray cluster (default: start a local instance)",
+    )
+    p.add_argument(
+        "--retry-errors",
+        action="store_true",
+        help="run again the episodes that crashed in an earlier attempt",
+    )
+    p.add_argument(
+        "--force-new",
+        action="store_true",
+        help="move a previous evaluation in --out aside and start over",
+    )
     add_progress_option(p, "no progress bar")
     add_strict_option(p, "exit with 3 when any episode is not a success")
-    p.add_argument("--rerun-dir", type=Path, default=None, metavar="DIR",
-                   help="write Rerun recordings of chosen episodes into DIR (needs the viz extra)")
-    p.add_argument("--rerun-episodes", default=None, metavar="ID:SEED,...",
-                   help="episodes to record with --rerun-dir (default: those that failed)")
-    p.add_argument("--wait", action="store_true",
-                   help="if another eval is writing to --out, wait for it instead of refusing")
-    p.add_argument("--verify", action="store_true",
-                   help="afterwards check every record and trace in --out (exit 1 if damaged)")
-    p.add_argument("--no-artefacts", action="store_true",
-                   help="skip the per-episode trajectory.png (faster)")
+    p.add_argument(
+        "--rerun-dir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write Rerun recordings of chosen episodes into DIR (needs the viz extra)",
+    )
+    p.add_argument(
+        "--rerun-episodes",
+        default=None,
+        metavar="ID:SEED,...",
+        help="episodes to record with --rerun-dir (default: those that failed)",
+    )
+    p.add_argument(
+        "--wait",
+        action="store_true",
+        help="if another eval is writing to --out, wait for it instead of refusing",
+    )
+    p.add_argument(
+        "--verify",
+        action="store_true",
+        help="afterwards check every record and trace in --out (exit 1 if damaged)",
+    )
+    p.add_argument(
+        "--no-artefacts", action="store_true", help="skip the per-episode trajectory.png (faster)"
+    )
     add_agent_options(p)
     p.set_defaults(func=_eval)
 
@@ -151,17 +198,25 @@ def _eval(args: argparse.Namespace) -> int:
     if records:
         print(f"  {provenance(records).line()}")
     for name, g in s.categories.items():
-        print(f"  {name:<26} {g.success_rate_pct.mean or 0.0:5.1f}%  "
-              f"mission {g.mission_successes}/{g.n_scenarios}")
+        print(
+            f"  {name:<26} {g.success_rate_pct.mean or 0.0:5.1f}%  "
+            f"mission {g.mission_successes}/{g.n_scenarios}"
+        )
     out = Path(args.out)
-    print(f"results: {out / RESULTS_FILE}\nepisodes: {out / 'episodes'}\n"
-          f"report: optisight report {out} [--compare-paper] [--format latex]")
+    print(
+        f"results: {out / RESULTS_FILE}\nepisodes: {out / 'episodes'}\n"
+        f"report: optisight report {out} [--compare-paper] [--format latex]"
+    )
     if o.n_errors:
-        print(f"{o.n_errors} episodes crashed; their tracebacks are in the records "
-              "(re-run with --retry-errors)", file=sys.stderr)
+        print(
+            f"{o.n_errors} episodes crashed; their tracebacks are in the records "
+            "(re-run with --retry-errors)",
+            file=sys.stderr,
+        )
         return EXIT_FAILED
-    return strict_code(args, unsuccessful=any(
-        r.metrics is None or not r.metrics.success for r in records))
+    return strict_code(
+        args, unsuccessful=any(r.metrics is None or not r.metrics.success for r in records)
+    )
 
 
 def _rerun_wanted(args: argparse.Namespace, scenarios: list[Any]) -> list[tuple[str, int]] | None:

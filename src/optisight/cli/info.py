@@ -32,8 +32,9 @@ def register(subparsers: Any) -> None:
     """Add the ``info`` command."""
     p = subparsers.add_parser("info", help="show versions, the renderer and installed extras")
     p.add_argument("--format", choices=("text", "json"), default="text")
-    p.add_argument("--no-render-check", action="store_true",
-                   help="do not try to create a MuJoCo renderer")
+    p.add_argument(
+        "--no-render-check", action="store_true", help="do not try to create a MuJoCo renderer"
+    )
     p.set_defaults(func=_info)
 
 
@@ -95,11 +96,14 @@ def _info(args: argparse.Namespace) -> int:
     for name, ok in info["extras"].items():
         mods = ", ".join(
             f"{m} {info['modules'][m]['version'] or ''}".strip()
-            if info["modules"][m]["installed"] else f"{m} missing"
+            if info["modules"][m]["installed"]
+            else f"{m} missing"
             for m in EXTRAS[name]
         )
         print(f"extra {name:<8} {'yes' if ok else 'no ':<4} {mods}")
     if r["ok"] is False:
-        print("hint: headless rendering needs EGL (apt-get install libegl1 libgl1-mesa-dri) "
-              "and MUJOCO_GL=egl")
+        print(
+            "hint: headless rendering needs EGL (apt-get install libegl1 libgl1-mesa-dri) "
+            "and MUJOCO_GL=egl"
+        )
     return 0

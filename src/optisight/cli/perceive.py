@@ -59,8 +59,11 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "perceive", help="detect and localize the door (and obstacles) in a scenario's start view"
     )
-    p.add_argument("--scenario", required=True,
-                   help="scenario id (see 'optisight scenarios list') or scenario file")
+    p.add_argument(
+        "--scenario",
+        required=True,
+        help="scenario id (see 'optisight scenarios list') or scenario file",
+    )
     p.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     p.add_argument(
         "--grounder",
@@ -68,8 +71,9 @@ def register(subparsers: Any) -> None:
         choices=grounder_names(),
         help="grounder backend (default depth-geometry; sim-semantic is the ORACLE)",
     )
-    p.add_argument("--grounder-url", default=None,
-                   help="perception server URL (implies --grounder remote)")
+    p.add_argument(
+        "--grounder-url", default=None, help="perception server URL (implies --grounder remote)"
+    )
     p.add_argument(
         "--tilt-deg",
         type=float,
@@ -77,8 +81,7 @@ def register(subparsers: Any) -> None:
         help="camera tilt of the door view in degrees (negative looks down)",
     )
     p.add_argument("--width", type=int, default=None, help="image width in pixels (default 640)")
-    p.add_argument("--height", type=int, default=None,
-                   help="image height in pixels (default 480)")
+    p.add_argument("--height", type=int, default=None, help="image height in pixels (default 480)")
     p.add_argument("--out", type=Path, default=None, help="output folder (required to run)")
     add_config_options(p)
     add_token_option(p)
@@ -138,8 +141,11 @@ def perceive(
         raise ConfigError(f"--width/--height must be at least 16, got {width}x{height}")
     scenario = resolve_scenario(scenario_id)
     if run_config is None:
-        run_config = replace(PERCEIVE_CONFIG, grounder=grounder_name,
-                             sim_config=SimConfig(width=width, height=height))
+        run_config = replace(
+            PERCEIVE_CONFIG,
+            grounder=grounder_name,
+            sim_config=SimConfig(width=width, height=height),
+        )
     run_config = run_config.resolved()
     grounder = make_grounder(run_config.grounder, **run_config.grounder_options)
     sim_config = run_config.sim_config

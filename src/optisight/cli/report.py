@@ -16,10 +16,18 @@ def register(subparsers: Any) -> None:
     """Add the ``report`` command."""
     p = subparsers.add_parser("report", help="tables (Markdown/LaTeX/CSV) and figures of an eval")
     p.add_argument("run_dir", type=Path, help="the folder written by optisight eval")
-    p.add_argument("--compare-paper", action="store_true",
-                   help="add the paper's published values side by side, by category")
-    p.add_argument("--format", action="append", choices=("md", "latex", "csv", "html"), default=[],
-                   help="extra output format (Markdown is always written); repeatable")
+    p.add_argument(
+        "--compare-paper",
+        action="store_true",
+        help="add the paper's published values side by side, by category",
+    )
+    p.add_argument(
+        "--format",
+        action="append",
+        choices=("md", "latex", "csv", "html"),
+        default=[],
+        help="extra output format (Markdown is always written); repeatable",
+    )
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_report)
 

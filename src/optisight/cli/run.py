@@ -38,22 +38,40 @@ from optisight.server.settings import DEFAULT_DETECTOR, DEFAULT_SEGMENTER
 def register(subparsers: Any) -> None:
     """Add the ``run`` command."""
     p = subparsers.add_parser("run", help="run one episode and record trace, metrics and plots")
-    p.add_argument("--scenario", default=None,
-                   help="scenario id (or a scenario file path); with --config DIR/metrics.json "
-                        "the recorded one")
-    p.add_argument("--allow-any-path", action="store_true",
-                   help="let a scenario file reference scenes outside its own folder tree")
-    p.add_argument("--seed", type=int, default=None,
-                   help="run seed (default 0; with --config DIR/metrics.json the recorded one)")
+    p.add_argument(
+        "--scenario",
+        default=None,
+        help="scenario id (or a scenario file path); with --config DIR/metrics.json "
+        "the recorded one",
+    )
+    p.add_argument(
+        "--allow-any-path",
+        action="store_true",
+        help="let a scenario file reference scenes outside its own folder tree",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="run seed (default 0; with --config DIR/metrics.json the recorded one)",
+    )
     p.add_argument("--out", type=Path, default=None, help="output folder (required to run)")
     p.add_argument("--video", action="store_true", help="also write episode.mp4")
     add_progress_option(p, "no progress line on stderr")
     add_strict_option(p, "exit with 3 when the episode is not a success")
-    p.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd",
-                   help="also write a Rerun recording of every step (needs the viz extra)")
-    p.add_argument("--rerun-spawn", action="store_true",
-                   help="open a live Rerun viewer when a display is available (implies --rerun, "
-                   "default file OUT/episode.rrd)")
+    p.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        metavar="FILE.rrd",
+        help="also write a Rerun recording of every step (needs the viz extra)",
+    )
+    p.add_argument(
+        "--rerun-spawn",
+        action="store_true",
+        help="open a live Rerun viewer when a display is available (implies --rerun, "
+        "default file OUT/episode.rrd)",
+    )
     s = p.add_argument_group("local perception server (--serve)")
     s.add_argument(
         "--serve",
@@ -122,8 +140,11 @@ def _run(args: argparse.Namespace) -> int:
     if args.rerun is not None or args.rerun_spawn:
         from optisight.viz.recording import RerunRecorder
 
-        recorder = RerunRecorder(args.rerun or args.out / "episode.rrd",
-                                 f"{scenario.id} seed {seed}", spawn=args.rerun_spawn)
+        recorder = RerunRecorder(
+            args.rerun or args.out / "episode.rrd",
+            f"{scenario.id} seed {seed}",
+            spawn=args.rerun_spawn,
+        )
         hooks = recorder.hooks(hooks)
     with contextlib.ExitStack() as stack:
         if args.serve:

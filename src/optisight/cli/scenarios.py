@@ -53,15 +53,25 @@ def register(subparsers: Any) -> None:
 
     vp = sub.add_parser("validate", help="check scenario files; print each problem")
     vp.add_argument("files", nargs="+", type=Path, metavar="FILE", help="scenario files")
-    vp.add_argument("--allow-any-path", action="store_true",
-                    help="let files reference scenes outside their own folder tree")
+    vp.add_argument(
+        "--allow-any-path",
+        action="store_true",
+        help="let files reference scenes outside their own folder tree",
+    )
     vp.set_defaults(func=_validate)
 
     rp = sub.add_parser("render", help="render a scenario's top-down map and first observation")
-    rp.add_argument("scenario_id", nargs="?", metavar="SCENARIO",
-                    help="a scenario id or scenario file (or use --suite)")
-    rp.add_argument("--allow-any-path", action="store_true",
-                    help="let a scenario file reference scenes outside its own folder tree")
+    rp.add_argument(
+        "scenario_id",
+        nargs="?",
+        metavar="SCENARIO",
+        help="a scenario id or scenario file (or use --suite)",
+    )
+    rp.add_argument(
+        "--allow-any-path",
+        action="store_true",
+        help="let a scenario file reference scenes outside its own folder tree",
+    )
     rp.add_argument("--suite", help="render every scenario of this suite instead")
     rp.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
     rp.add_argument("--out", required=True, type=Path, help="output folder")
@@ -83,8 +93,10 @@ def _list(args: argparse.Namespace) -> int:
     print(f"{'id':<{id_w}}  {'category':<{cat_w}}  {'room [m]':<9}  seeds  title")
     for r in rows:
         room = "x".join(f"{v:g}" for v in r["room_size_m"])
-        print(f"{r['id']:<{id_w}}  {r['category']:<{cat_w}}  {room:<9}  {len(r['seeds']):>5}  "
-              f"{r['title']}")
+        print(
+            f"{r['id']:<{id_w}}  {r['category']:<{cat_w}}  {room:<9}  {len(r['seeds']):>5}  "
+            f"{r['title']}"
+        )
     return 0
 
 
@@ -132,13 +144,15 @@ def _render(args: argparse.Namespace) -> int:
         raise ConfigError(f"--width/--height must be at least 16, got {args.width}x{args.height}")
     if args.suite is not None:
         for s in get_suite(args.suite):
-            out = render_scenario(s, args.seed, args.out / s.id, args.width, args.height,
-                                  with_sim=not args.no_sim)
+            out = render_scenario(
+                s, args.seed, args.out / s.id, args.width, args.height, with_sim=not args.no_sim
+            )
             print(out)
         return 0
     scenario = resolve_scenario(args.scenario_id, allow_outside_root=args.allow_any_path)
-    out = render_scenario(scenario, args.seed, args.out, args.width, args.height,
-                          with_sim=not args.no_sim)
+    out = render_scenario(
+        scenario, args.seed, args.out, args.width, args.height, with_sim=not args.no_sim
+    )
     print(out)
     return 0
 
@@ -172,11 +186,16 @@ def render_scenario(
     spec = scenario.scene(seed)
     config = SimConfig(width=width, height=height)
     start = scenario.start_pose(seed, config.robot_radius_m)
-    oracle = Oracle(spec, robot_radius_m=config.robot_radius_m,
-                    success_margin_m=scenario.success_margin_m)
+    oracle = Oracle(
+        spec, robot_radius_m=config.robot_radius_m, success_margin_m=scenario.success_margin_m
+    )
     save_topdown(
-        out_dir / "topdown.png", spec, start, oracle,
-        title=f"{scenario.id} (seed {seed})", hfov_deg=config.hfov_deg,
+        out_dir / "topdown.png",
+        spec,
+        start,
+        oracle,
+        title=f"{scenario.id} (seed {seed})",
+        hfov_deg=config.hfov_deg,
         path_xy=oracle.shortest_path(start.xy),
     )
     meta: dict[str, Any] = {
@@ -197,8 +216,11 @@ def render_scenario(
         finally:
             sim.close()
         _save_observation(out_dir, obs)
-        meta["observation"] = {"pose": obs.pose.to_dict(), "tilt_rad": obs.camera_tilt_rad,
-                               "intrinsics": obs.intrinsics.to_dict()}
+        meta["observation"] = {
+            "pose": obs.pose.to_dict(),
+            "tilt_rad": obs.camera_tilt_rad,
+            "intrinsics": obs.intrinsics.to_dict(),
+        }
     (out_dir / "scenario.json").write_text(json.dumps(meta, indent=2) + "\n")
     return out_dir
 
@@ -211,7 +233,8 @@ def _save_observation(out_dir: Path, obs: Any) -> None:
     Image.fromarray(obs.rgb).save(out_dir / "rgb.png")
     save_depth_png(out_dir / "depth.png", obs.depth_m)
     if obs.ground_truth is not None:
-        save_semantic_png(out_dir / "semantic.png", obs.ground_truth.instance_ids,
-                          obs.ground_truth.instances)
+        save_semantic_png(
+            out_dir / "semantic.png", obs.ground_truth.instance_ids, obs.ground_truth.instances
+        )
     else:
         log.warning("the simulator attached no ground truth; semantic.png not written")

@@ -256,8 +256,7 @@ def run_suite(
     todo = [
         EpisodeTask(sc, seed, cfg, episode_dir(out, sc.id, seed), on_episode_end)
         for sc, seed in wanted
-        if (sc.id, seed) not in latest
-        or (retry_errors and _is_error(latest[(sc.id, seed)]))
+        if (sc.id, seed) not in latest or (retry_errors and _is_error(latest[(sc.id, seed)]))
     ]
     _write_run_info(out, identity, chash, suite_name, resolved, wanted, executor, workers)
 

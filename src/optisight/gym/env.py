@@ -40,6 +40,7 @@ DEFAULT_SIM_CONFIG = replace(EVAL_SIM_CONFIG, render_segmentation=False)
 """The evaluation's 320x240 camera, without the ground-truth segmentation pass (faster; pass
 ``render_segmentation=True`` for an agent with the ``sim-semantic`` oracle grounder)."""
 
+
 def sim_config_with_sensors(config: SimConfig, sensors: str) -> SimConfig:
     """``config`` with the sensor profile ``sensors`` (``ideal`` or ``realistic``).
 

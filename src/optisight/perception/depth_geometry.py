@@ -208,8 +208,9 @@ class DepthGeometryGrounder:
         if self._rejected is None or last is None:
             return
         kind, reason, s_lo, s_hi, top, bottom = last
-        opening = _Opening(s_lo, s_hi, top, 0.5, "image" in edges, edges, "unseen", False,
-                           bottom, False)
+        opening = _Opening(
+            s_lo, s_hi, top, 0.5, "image" in edges, edges, "unseen", False, bottom, False
+        )
         self._rejected.append((wall, opening, kind, reason))
 
     def _obstacle_config(self) -> ObstacleClusterConfig:

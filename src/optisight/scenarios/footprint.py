@@ -105,9 +105,7 @@ class Shape:
         return local @ R.T + np.asarray(self.center_xy)
 
 
-def segment_shape(
-    name: str, kind: ShapeKind, a_xy: Any, b_xy: Any, thickness_m: float
-) -> Shape:
+def segment_shape(name: str, kind: ShapeKind, a_xy: Any, b_xy: Any, thickness_m: float) -> Shape:
     """A rectangle of ``thickness_m`` around the segment from ``a_xy`` to ``b_xy``."""
     a, b = np.asarray(a_xy, dtype=float), np.asarray(b_xy, dtype=float)
     d = b - a
@@ -176,7 +174,10 @@ def footprint_shapes(spec: SceneSpec) -> list[Shape]:
         for i, (s0, s1) in enumerate(_wall_pieces(wall)):
             shapes.append(
                 segment_shape(
-                    f"{wall.name}#{i}", "wall", wall.point_at(s0), wall.point_at(s1),
+                    f"{wall.name}#{i}",
+                    "wall",
+                    wall.point_at(s0),
+                    wall.point_at(s1),
                     wall.thickness_m,
                 )
             )
@@ -235,15 +236,15 @@ def signed_distance_field(
     for chunk in range(0, len(pts), _CHUNK):
         p = pts[chunk : chunk + _CHUNK]
         if rects:
-            np.minimum(out[chunk : chunk + _CHUNK], _rects_sdf(rects, p),
-                       out=out[chunk : chunk + _CHUNK])
+            np.minimum(
+                out[chunk : chunk + _CHUNK], _rects_sdf(rects, p), out=out[chunk : chunk + _CHUNK]
+            )
         if circles:
             c = np.array([sh.center_xy for sh in circles])
             r = np.array([sh.half_extents_m[0] for sh in circles])
             ddx, ddy = p[:, None, 0] - c[None, :, 0], p[:, None, 1] - c[None, :, 1]
             d = np.sqrt(ddx * ddx + ddy * ddy) - r
-            np.minimum(out[chunk : chunk + _CHUNK], d.min(axis=1),
-                       out=out[chunk : chunk + _CHUNK])
+            np.minimum(out[chunk : chunk + _CHUNK], d.min(axis=1), out=out[chunk : chunk + _CHUNK])
     return out
 
 

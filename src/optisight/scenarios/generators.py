@@ -315,9 +315,7 @@ def _corridor(
     p0, p1 = a + d * lo, a + d * hi
     q0, q1 = p0 + n_out * ex.corridor_depth_m, p1 + n_out * ex.corridor_depth_m
     poly = _ccw([tuple(p0), tuple(p1), tuple(q1), tuple(q0)])
-    room = RoomSpec(
-        name=f"{plan.name}_corridor", polygon=poly, floor_material=ex.corridor_floor
-    )
+    room = RoomSpec(name=f"{plan.name}_corridor", polygon=poly, floor_material=ex.corridor_floor)
     ht = walls.half_t
     # (start, end, extend start, extend end): the first wall starts at the start-room wall's
     # outer face, the last one ends on its centreline (inside it), so no face is coplanar.

@@ -44,8 +44,22 @@ Vec3 = tuple[float, float, float]
 RGB = tuple[float, float, float]
 
 ObjectKind = Literal[
-    "box", "cylinder", "table", "chair", "shelf", "wardrobe", "plant", "bed", "sofa",
-    "desk", "nightstand", "counter", "tv_stand", "coffee_table", "bin", "bag",
+    "box",
+    "cylinder",
+    "table",
+    "chair",
+    "shelf",
+    "wardrobe",
+    "plant",
+    "bed",
+    "sofa",
+    "desk",
+    "nightstand",
+    "counter",
+    "tv_stand",
+    "coffee_table",
+    "bin",
+    "bag",
 ]
 OpeningKind = Literal["doorway", "window", "closet_door"]
 DecorKind = Literal["painting", "door_painting", "mirror"]

@@ -35,8 +35,9 @@ from optisight.types import Pose
 def _smoke_scenario(
     sid: str, category: Category, title: str, plan: RoomPlan, start: Pose, description: str
 ) -> Scenario:
-    return plan_scenario(sid, category, title, plan, start, description=description,
-                         step_budget=300)
+    return plan_scenario(
+        sid, category, title, plan, start, description=description, step_budget=300
+    )
 
 
 def smoke() -> list[Scenario]:
@@ -80,7 +81,9 @@ def smoke() -> list[Scenario]:
 
 
 SUITES: dict[str, Callable[[], list[Scenario]]] = {
-    "paper24": paper24, "smoke": smoke, **HOUSE_SUITES
+    "paper24": paper24,
+    "smoke": smoke,
+    **HOUSE_SUITES,
 }
 """Suite name -> factory of its scenarios (in a fixed order)."""
 
@@ -117,6 +120,5 @@ def get_scenario(scenario_id: str) -> Scenario:
     close = difflib.get_close_matches(scenario_id, list(table), n=5, cutoff=0.5)
     hint = f"; did you mean: {', '.join(close)}" if close else ""
     raise ConfigError(
-        f"unknown scenario id {scenario_id!r}{hint} "
-        f"(list them with: optisight scenarios list)"
+        f"unknown scenario id {scenario_id!r}{hint} (list them with: optisight scenarios list)"
     )

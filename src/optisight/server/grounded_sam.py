@@ -142,4 +142,3 @@ def keep_triton_out() -> None:
 
     if "triton" not in sys.modules:
         sys.modules["triton"] = None  # type: ignore[assignment]
-

@@ -293,11 +293,7 @@ class Oracle:
             self._kind_fields = (obj.reshape(self.grid_shape), other.reshape(self.grid_shape))
         obj_f, other_f = self._kind_fields
         r = self.robot_radius_m
-        return (
-            self.free
-            & (obj_f >= r + object_margin_m)
-            & (other_f >= r + structure_margin_m)
-        )
+        return self.free & (obj_f >= r + object_margin_m) & (other_f >= r + structure_margin_m)
 
     def reachable(
         self,
@@ -369,8 +365,9 @@ class Oracle:
         samples = (a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))[1:]
         idx = np.floor((samples - self.origin_xy) / self.resolution_m).astype(int)
         rows, cols = idx[:, 1], idx[:, 0]
-        if np.any((rows < 0) | (rows >= self.grid_shape[0]) | (cols < 0)
-                  | (cols >= self.grid_shape[1])):
+        if np.any(
+            (rows < 0) | (rows >= self.grid_shape[0]) | (cols < 0) | (cols >= self.grid_shape[1])
+        ):
             return False
         if not np.all(self._inside[rows, cols]):
             return False

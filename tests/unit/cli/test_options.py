@@ -22,17 +22,37 @@ def test_defaults_are_the_run_config_defaults():
 
 
 def test_vlm_options_select_the_openai_reasoner():
-    cfg = _cfg("--vlm-url", "http://127.0.0.1:9000/v1", "--vlm-model", "qwen",
-               "--reasoner-option", "timeout_s=5")
+    cfg = _cfg(
+        "--vlm-url",
+        "http://127.0.0.1:9000/v1",
+        "--vlm-model",
+        "qwen",
+        "--reasoner-option",
+        "timeout_s=5",
+    )
     assert cfg.reasoner == "openai"
-    assert cfg.reasoner_options == {"base_url": "http://127.0.0.1:9000/v1", "model": "qwen",
-                                    "timeout_s": 5}
+    assert cfg.reasoner_options == {
+        "base_url": "http://127.0.0.1:9000/v1",
+        "model": "qwen",
+        "timeout_s": 5,
+    }
 
 
 def test_grounder_sim_and_size():
-    cfg = _cfg("--agent", "spin-and-go", "--grounder-url", "http://127.0.0.1:8000",
-               "--grounder-option", "timeout_s=2.5", "--width", "160", "--height", "120",
-               "--max-actions", "50")
+    cfg = _cfg(
+        "--agent",
+        "spin-and-go",
+        "--grounder-url",
+        "http://127.0.0.1:8000",
+        "--grounder-option",
+        "timeout_s=2.5",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--max-actions",
+        "50",
+    )
     assert (cfg.agent, cfg.grounder) == ("spin-and-go", "remote")
     assert cfg.grounder_options == {"url": "http://127.0.0.1:8000", "timeout_s": 2.5}
     assert (cfg.sim_config.width, cfg.sim_config.height) == (160, 120)

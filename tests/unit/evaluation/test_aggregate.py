@@ -16,12 +16,33 @@ C = "exit-two-obstacles-01-v1"
 def _records(make):
     return [
         # A: 2 of 4 succeed, one run crashed without metrics.
-        make(A, 0, success=True, execution_time_wall_s=10.0, collisions=0, spl=0.8,
-             min_obstacle_clearance_m=0.5),
-        make(A, 1, success=True, execution_time_wall_s=20.0, collisions=1, spl=0.6,
-             min_obstacle_clearance_m=None),
-        make(A, 2, success=False, execution_time_wall_s=30.0, collisions=0, spl=0.0,
-             min_obstacle_clearance_m=0.3),
+        make(
+            A,
+            0,
+            success=True,
+            execution_time_wall_s=10.0,
+            collisions=0,
+            spl=0.8,
+            min_obstacle_clearance_m=0.5,
+        ),
+        make(
+            A,
+            1,
+            success=True,
+            execution_time_wall_s=20.0,
+            collisions=1,
+            spl=0.6,
+            min_obstacle_clearance_m=None,
+        ),
+        make(
+            A,
+            2,
+            success=False,
+            execution_time_wall_s=30.0,
+            collisions=0,
+            spl=0.0,
+            min_obstacle_clearance_m=0.3,
+        ),
         make(A, 3, crashed=True),
         # B: 0 of 2.
         make(B, 0, success=False, execution_time_wall_s=40.0),

@@ -29,8 +29,9 @@ def test_pool_matches_inline_and_survives_a_dead_worker(tmp_path, monkeypatch):
     inline: list = []
     run_inline(_tasks(tmp_path / "inline", [0, 2]), inline.append)
     pooled: list = []
-    run_process_pool(_tasks(tmp_path / "pool", [0, 1, 2], worker_hooks.die_on_seed_1),
-                     pooled.append, workers=2)
+    run_process_pool(
+        _tasks(tmp_path / "pool", [0, 1, 2], worker_hooks.die_on_seed_1), pooled.append, workers=2
+    )
     by_seed = {r.seed: r for r in pooled}
     assert sorted(by_seed) == [0, 1, 2]
     assert by_seed[1].metrics is None
@@ -39,7 +40,10 @@ def test_pool_matches_inline_and_survives_a_dead_worker(tmp_path, monkeypatch):
         p = by_seed[r.seed]
         assert p.error is None and p.trajectory == r.trajectory
         assert (p.metrics.success, p.metrics.total_steps, p.metrics.spl) == (
-            r.metrics.success, r.metrics.total_steps, r.metrics.spl)
+            r.metrics.success,
+            r.metrics.total_steps,
+            r.metrics.spl,
+        )
     assert mp.active_children() == []
 
 
@@ -66,15 +70,16 @@ def test_make_executor_validates():
 
 def test_workers_run_the_scenario_value_they_are_given(tmp_path):
     """A scenario no id resolves to (read from a file, renamed, one seed) runs in the pool."""
-    data = get_scenario(SID).to_file().model_copy(update={"id": "file-only-turn-v1",
-                                                          "seeds": (5,)})
+    data = get_scenario(SID).to_file().model_copy(update={"id": "file-only-turn-v1", "seeds": (5,)})
     path = tmp_path / "file-only-turn-v1.json"
     path.write_text(data.model_dump_json(), encoding="utf-8")
     scenario = load_scenario_file(path)
     got: list = []
     run_process_pool(_tasks(tmp_path / "pool", [5, 6], scenario=scenario), got.append, workers=2)
-    assert sorted((r.scenario_id, r.seed) for r in got) == [("file-only-turn-v1", 5),
-                                                            ("file-only-turn-v1", 6)]
+    assert sorted((r.scenario_id, r.seed) for r in got) == [
+        ("file-only-turn-v1", 5),
+        ("file-only-turn-v1", 6),
+    ]
     assert all(r.error is None and r.metrics.success for r in got), [r.error for r in got]
     saved = load_scenario_file(tmp_path / "pool" / "seed-5" / "scenario.json")
     assert saved == scenario and saved.id == "file-only-turn-v1"

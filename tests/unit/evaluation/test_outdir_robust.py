@@ -43,10 +43,17 @@ def _alive(pid: int) -> bool:
 
 def test_a_second_eval_on_the_same_out_refuses_naming_the_holder(tmp_path):
     holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys, time; from optisight.evaluation.outdir_lock import "
-         "OutDirLock; l = OutDirLock(sys.argv[1]); l.acquire(); print('held', flush=True); "
-         "time.sleep(60)", str(tmp_path)],
-        stdout=subprocess.PIPE, text=True, env={**os.environ},
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from optisight.evaluation.outdir_lock import "
+            "OutDirLock; l = OutDirLock(sys.argv[1]); l.acquire(); print('held', flush=True); "
+            "time.sleep(60)",
+            str(tmp_path),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+        env={**os.environ},
     )
     try:
         assert holder.stdout.readline().strip() == "held"
@@ -71,8 +78,16 @@ def test_a_killed_worker_leaves_no_episode_folder_and_resume_sweeps_it(tmp_path,
     monkeypatch.syspath_prepend(str(HERE))
     import worker_hooks
 
-    tasks = [EpisodeTask(get_scenario(SID), s, CFG, tmp_path / "episodes" / SID / f"seed-{s:02d}",
-                         worker_hooks.die_on_seed_1) for s in (0, 1)]
+    tasks = [
+        EpisodeTask(
+            get_scenario(SID),
+            s,
+            CFG,
+            tmp_path / "episodes" / SID / f"seed-{s:02d}",
+            worker_hooks.die_on_seed_1,
+        )
+        for s in (0, 1)
+    ]
     got: list = []
     run_process_pool(tasks, got.append, workers=2)
     assert (tmp_path / "episodes" / SID / "seed-00" / "trace.jsonl").exists()
@@ -131,7 +146,9 @@ def test_verify_passes_a_clean_run_and_names_each_damage(tmp_path):
     assert any("torn last line" in n for n in report.notes)
     out = subprocess.run(
         [sys.executable, "-m", "optisight.cli.main", "verify", str(tmp_path), "--json"],
-        capture_output=True, text=True, env={**os.environ},
+        capture_output=True,
+        text=True,
+        env={**os.environ},
     )
     assert out.returncode == 1 and json.loads(out.stdout)["damaged"] == report.damaged
 
@@ -139,8 +156,21 @@ def test_verify_passes_a_clean_run_and_names_each_damage(tmp_path):
 def test_eval_cli_verifies_its_folder_and_refuses_a_held_one(tmp_path, capsys):
     from optisight.cli.main import main
 
-    argv = ["eval", "--scenario", SID, "--runs", "1", "--agent", "oracle-path", "--workers",
-            "1", "--no-progress", "--no-artefacts", "--out", str(tmp_path)]
+    argv = [
+        "eval",
+        "--scenario",
+        SID,
+        "--runs",
+        "1",
+        "--agent",
+        "oracle-path",
+        "--workers",
+        "1",
+        "--no-progress",
+        "--no-artefacts",
+        "--out",
+        str(tmp_path),
+    ]
     with OutDirLock(tmp_path):
         assert main(argv) == 1
     assert "another evaluation is writing to" in capsys.readouterr().err

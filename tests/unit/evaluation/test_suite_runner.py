@@ -29,7 +29,8 @@ CFG = RunConfig(agent="oracle-path")
 def _finished(make, cfg: RunConfig, seed: int, **kw):
     chash = config_hash(cfg.resolved().identity())
     return dataclasses.replace(
-        make(SID, seed, category="partial-observability", **kw), config_hash=chash,
+        make(SID, seed, category="partial-observability", **kw),
+        config_hash=chash,
         config=cfg.resolved().identity(),
     )
 

@@ -22,19 +22,27 @@ from optisight.scenarios.spec import SceneSpec, scene_from_dict
 
 def _room(openings: list[dict] | None = None, **extra: object) -> SceneSpec:
     """A 4 x 3 m room: south wall (0,0)->(4,0) with ``openings``; other walls plain."""
-    exit_door = {"name": "exit", "kind": "doorway", "center_m": 2.0, "width_m": 1.0,
-                 "height_m": 2.0, "is_exit": True}
-    return scene_from_dict({
-        "name": "known",
-        "rooms": [{"name": "r", "polygon": [[0, 0], [4, 0], [4, 3], [0, 3]], "is_start": True}],
-        "walls": [
-            {"name": "s", "start": [0, 0], "end": [4, 0], "openings": openings or [exit_door]},
-            {"name": "e", "start": [4, 0], "end": [4, 3]},
-            {"name": "n", "start": [4, 3], "end": [0, 3]},
-            {"name": "w", "start": [0, 3], "end": [0, 0]},
-        ],
-        **extra,
-    })
+    exit_door = {
+        "name": "exit",
+        "kind": "doorway",
+        "center_m": 2.0,
+        "width_m": 1.0,
+        "height_m": 2.0,
+        "is_exit": True,
+    }
+    return scene_from_dict(
+        {
+            "name": "known",
+            "rooms": [{"name": "r", "polygon": [[0, 0], [4, 0], [4, 3], [0, 3]], "is_start": True}],
+            "walls": [
+                {"name": "s", "start": [0, 0], "end": [4, 0], "openings": openings or [exit_door]},
+                {"name": "e", "start": [4, 0], "end": [4, 3]},
+                {"name": "n", "start": [4, 3], "end": [0, 3]},
+                {"name": "w", "start": [0, 3], "end": [0, 0]},
+            ],
+            **extra,
+        }
+    )
 
 
 def test_rectangle_signed_distance_outside_inside_and_rotated() -> None:
@@ -64,12 +72,23 @@ def test_known_room_clearances() -> None:
 
 def test_only_doorways_open_a_wall() -> None:
     closed = [
-        {"name": "exit", "kind": "doorway", "center_m": 3.2, "width_m": 0.8, "height_m": 2.0,
-         "is_exit": True},
-        {"name": "closet", "kind": "closet_door", "center_m": 0.8, "width_m": 0.8,
-         "height_m": 2.0},
-        {"name": "win", "kind": "window", "center_m": 2.0, "width_m": 0.8, "height_m": 1.0,
-         "sill_m": 0.9},
+        {
+            "name": "exit",
+            "kind": "doorway",
+            "center_m": 3.2,
+            "width_m": 0.8,
+            "height_m": 2.0,
+            "is_exit": True,
+        },
+        {"name": "closet", "kind": "closet_door", "center_m": 0.8, "width_m": 0.8, "height_m": 2.0},
+        {
+            "name": "win",
+            "kind": "window",
+            "center_m": 2.0,
+            "width_m": 0.8,
+            "height_m": 1.0,
+            "sill_m": 0.9,
+        },
     ]
     spec = _room(closed)
     walls = [s for s in footprint_shapes(spec) if s.name.startswith("s#")]
@@ -80,9 +99,19 @@ def test_only_doorways_open_a_wall() -> None:
 
 
 def test_door_leaf_is_a_thin_rectangle_on_its_hinge_side() -> None:
-    leafy = [{"name": "exit", "kind": "doorway", "center_m": 2.0, "width_m": 1.0,
-              "height_m": 2.0, "is_exit": True, "leaf": "open_left", "leaf_angle_deg": 90,
-              "leaf_side": "left"}]
+    leafy = [
+        {
+            "name": "exit",
+            "kind": "doorway",
+            "center_m": 2.0,
+            "width_m": 1.0,
+            "height_m": 2.0,
+            "is_exit": True,
+            "leaf": "open_left",
+            "leaf_angle_deg": 90,
+            "leaf_side": "left",
+        }
+    ]
     spec = _room(leafy)
     wall = spec.walls[0]
     hinge, tip = door_leaf_segment(wall, wall.openings[0])
@@ -96,8 +125,17 @@ def test_door_leaf_is_a_thin_rectangle_on_its_hinge_side() -> None:
 
 
 def test_kinds_filter_and_unknown_kind() -> None:
-    spec = _room(objects=[{"name": "b", "kind": "box", "label": "box", "position": [2, 1.5],
-                           "size": [0.4, 0.4, 0.4]}])
+    spec = _room(
+        objects=[
+            {
+                "name": "b",
+                "kind": "box",
+                "label": "box",
+                "position": [2, 1.5],
+                "size": [0.4, 0.4, 0.4],
+            }
+        ]
+    )
     assert clearance_m(spec, (2.0, 2.2), kinds=("object",)) == pytest.approx(0.5)
     assert math.isinf(clearance_m(spec, (2.0, 2.2), kinds=("glass",)))
     with pytest.raises(ConfigError, match="valid"):
@@ -115,8 +153,17 @@ def test_points_in_polygon_matches_scalar_test() -> None:
 
 
 def test_rasterize_marks_walls_objects_and_outside() -> None:
-    spec = _room(objects=[{"name": "b", "kind": "box", "label": "box", "position": [1.0, 2.0],
-                           "size": [0.4, 0.4, 0.4]}])
+    spec = _room(
+        objects=[
+            {
+                "name": "b",
+                "kind": "box",
+                "label": "box",
+                "position": [1.0, 2.0],
+                "size": [0.4, 0.4, 0.4],
+            }
+        ]
+    )
     res = 0.05
     grid, origin = rasterize(spec, res)
 
@@ -129,8 +176,10 @@ def test_rasterize_marks_walls_objects_and_outside() -> None:
     only_objects, _ = rasterize(spec, res, kinds=("object",), include_outside=False)
     assert only_objects.sum() == pytest.approx((0.4 / res + 1) ** 2, rel=0.35)
     outside, _ = outside_mask(spec, res)
-    assert outside.shape == grid.shape and not outside[int((1.5 - origin[1]) // res),
-                                                       int((2 - origin[0]) // res)]
+    assert (
+        outside.shape == grid.shape
+        and not outside[int((1.5 - origin[1]) // res), int((2 - origin[0]) // res)]
+    )
 
 
 def test_thin_glass_pane_splits_the_free_raster() -> None:

@@ -60,8 +60,9 @@ def test_features_land_on_the_nearest_wall_at_the_given_point() -> None:
     w = next(x for x in spec.walls if x.name == mirror.wall)
     np.testing.assert_allclose(w.point_at(mirror.center_m), [0.0, 2.0], atol=1e-9)
     # decor faces the room: the wall's left side points into the start room
-    assert mirror.side == "left" and spec.start_room.contains(w.point_at(mirror.center_m)
-                                                              + 0.3 * w.left_normal)
+    assert mirror.side == "left" and spec.start_room.contains(
+        w.point_at(mirror.center_m) + 0.3 * w.left_normal
+    )
 
 
 def test_the_corridor_is_a_closed_room_beyond_the_exit() -> None:
@@ -92,8 +93,9 @@ def test_seeded_jitter_is_small_deterministic_and_varies() -> None:
     for obj, f in zip(c.objects, plan.furniture, strict=True):
         assert np.abs(np.subtract(obj.position, f.position)).max() <= 0.05 + 1e-12
         assert abs(obj.yaw_deg - f.yaw_deg) <= 10.0 + 1e-12
-    fixed = build_scene(_plan(furniture=(Furniture("box", (2.0, 2.0), jitter=False),)),
-                        np.random.default_rng(3))
+    fixed = build_scene(
+        _plan(furniture=(Furniture("box", (2.0, 2.0), jitter=False),)), np.random.default_rng(3)
+    )
     assert fixed.objects[0].position == (2.0, 2.0) and fixed.objects[0].label == "box"
 
 
@@ -132,8 +134,10 @@ def test_scene_round_trips_through_a_json_file(tmp_path: Path) -> None:
     ],
 )
 def test_malformed_scene_files_name_the_field(tmp_path: Path, mutate, field: str) -> None:
-    spec = build_scene(_plan(features=(WallFeature("closet_door", (1.5, 4.0), 0.8, 2.1),)),
-                       np.random.default_rng(0))
+    spec = build_scene(
+        _plan(features=(WallFeature("closet_door", (1.5, 4.0), 0.8, 2.1),)),
+        np.random.default_rng(0),
+    )
     data = spec.to_dict()
     assert data["walls"][2]["openings"], "the north wall (index 2) holds the closet door"
     mutate(data)

@@ -16,14 +16,19 @@ from optisight.sim.oracle import Oracle
 
 def _corridor_scene() -> SceneSpec:
     """A 2 x 8 m start room whose exit (north, x = 1) opens into a corridor: a straight run."""
-    plan = RoomPlan("straight", rect_polygon(2.0, 8.0), ExitPlan(at=(1.0, 8.0), width_m=1.2,
-                                                                corridor_length_m=1.8))
+    plan = RoomPlan(
+        "straight",
+        rect_polygon(2.0, 8.0),
+        ExitPlan(at=(1.0, 8.0), width_m=1.2, corridor_length_m=1.8),
+    )
     return build_scene(plan, np.random.default_rng(0))
 
 
 def _box_scene() -> SceneSpec:
     plan = RoomPlan(
-        "boxed", rect_polygon(5.0, 4.0), ExitPlan(at=(2.5, 4.0)),
+        "boxed",
+        rect_polygon(5.0, 4.0),
+        ExitPlan(at=(2.5, 4.0)),
         furniture=(Furniture("box", (2.5, 2.0), size=(1.0, 1.0, 0.5), jitter=False),),
     )
     return build_scene(plan, np.random.default_rng(0))

@@ -33,8 +33,14 @@ def test_save_topdown_draws_exit_closet_and_success_region(tmp_path: Path) -> No
     spec = scenario.scene(0)
     oracle = Oracle(spec)
     pose = scenario.start_pose(0)
-    out = save_topdown(tmp_path / "t.png", spec, pose, oracle, title=scenario.id,
-                       path_xy=oracle.shortest_path(pose.xy))
+    out = save_topdown(
+        tmp_path / "t.png",
+        spec,
+        pose,
+        oracle,
+        title=scenario.id,
+        path_xy=oracle.shortest_path(pose.xy),
+    )
     img = _rgb(out)
     assert img.shape[0] > 200 and img.shape[1] > 200 and img.std() > 10
     assert _has_color(img, OPENING_COLORS["exit"])
@@ -64,7 +70,9 @@ def test_depth_and_semantic_pictures(tmp_path: Path) -> None:
     ids[:, 10:30], ids[:, 30:] = 1, 2
     colors = colorize_instances(ids)
     assert (colors[:, :10] == 0).all() and not np.array_equal(colors[0, 15], colors[0, 40])
-    infos = {1: InstanceInfo(1, "wall_n", "wall", SemanticClass.WALL),
-             2: InstanceInfo(2, "exit", "doorway", SemanticClass.DOORWAY, is_exit=True)}
+    infos = {
+        1: InstanceInfo(1, "wall_n", "wall", SemanticClass.WALL),
+        2: InstanceInfo(2, "exit", "doorway", SemanticClass.DOORWAY, is_exit=True),
+    }
     sem = _rgb(save_semantic_png(tmp_path / "s.png", ids, infos))
     assert sem.shape[1] > 64 and sem.std() > 10

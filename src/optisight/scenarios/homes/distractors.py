@@ -38,12 +38,19 @@ def door_paintings(lay: Layout, n: int, rng: np.random.Generator) -> list[DecorS
                 continue
             s = (span[0] + span[1]) / 2
             lay.reserved[k].append(span)
-            out.append(DecorSpec(
-                name=f"{lay.name}_door_painting_{i}", kind="door_painting",
-                wall=f"{lay.name}_wall_{k}", side="left", center_m=s - lay.half_t,
-                bottom_m=0.02, width_m=w, height_m=min(lay.door_height_m, lay.wall_height_m - 0.1),
-                material="door_painting",
-            ))
+            out.append(
+                DecorSpec(
+                    name=f"{lay.name}_door_painting_{i}",
+                    kind="door_painting",
+                    wall=f"{lay.name}_wall_{k}",
+                    side="left",
+                    center_m=s - lay.half_t,
+                    bottom_m=0.02,
+                    width_m=w,
+                    height_m=min(lay.door_height_m, lay.wall_height_m - 0.1),
+                    material="door_painting",
+                )
+            )
             break
     return out
 
@@ -59,17 +66,29 @@ def windows(lay: Layout, rng: np.random.Generator) -> None:
         sill = float(rng.uniform(0.8, 1.0))
         h = min(float(rng.uniform(1.1, 1.4)), lay.wall_height_m - sill - 0.2)
         s = (span[0] + span[1]) / 2
-        lay.add_opening(k, OpeningSpec(
-            name=f"{lay.name}_window_{len(lay.openings[k])}_{k}", kind="window",
-            center_m=s - lay.half_t, width_m=w, height_m=h, sill_m=sill,
-            frame_material=lay.frame_material,
-        ))
+        lay.add_opening(
+            k,
+            OpeningSpec(
+                name=f"{lay.name}_window_{len(lay.openings[k])}_{k}",
+                kind="window",
+                center_m=s - lay.half_t,
+                width_m=w,
+                height_m=h,
+                sill_m=sill,
+                frame_material=lay.frame_material,
+            ),
+        )
         lay.outside[k].append(span)
 
 
 def place_mirror(
-    lay: Layout, f: Furnisher, cam_xy: np.ndarray, target_xy: np.ndarray, target_edge: int,
-    occluders: list[Shape], rng: np.random.Generator,
+    lay: Layout,
+    f: Furnisher,
+    cam_xy: np.ndarray,
+    target_xy: np.ndarray,
+    target_edge: int,
+    occluders: list[Shape],
+    rng: np.random.Generator,
 ) -> DecorSpec | None:
     """A full-length wall mirror that shows ``target_xy`` to a camera at ``cam_xy``.
 
@@ -94,18 +113,25 @@ def place_mirror(
         x = image + t * (target_xy - image)
         s = float((x - a) @ d)
         taken = f.wall_used[k]
-        if not any(lo <= s - w / 2 - 0.05 and s + w / 2 + 0.05 <= hi
-                   for lo, hi in lay.free_spans(k, taken)):
+        if not any(
+            lo <= s - w / 2 - 0.05 and s + w / 2 + 0.05 <= hi for lo, hi in lay.free_spans(k, taken)
+        ):
             continue
         x_in = x + n_in * 0.05
-        if not (line_of_sight(occluders, cam_xy, x_in) and line_of_sight(occluders, x_in,
-                                                                          target_xy)):
+        if not (
+            line_of_sight(occluders, cam_xy, x_in) and line_of_sight(occluders, x_in, target_xy)
+        ):
             continue
         f.wall_used[k].append((s - w / 2 - 0.05, s + w / 2 + 0.05))
         bottom = float(rng.uniform(0.15, 0.35))
         return DecorSpec(
-            name=f"{lay.name}_mirror", kind="mirror", wall=f"{lay.name}_wall_{k}", side="left",
-            center_m=s - lay.half_t, bottom_m=bottom, width_m=w,
+            name=f"{lay.name}_mirror",
+            kind="mirror",
+            wall=f"{lay.name}_wall_{k}",
+            side="left",
+            center_m=s - lay.half_t,
+            bottom_m=bottom,
+            width_m=w,
             height_m=min(float(rng.uniform(1.5, 1.8)), lay.wall_height_m - bottom - 0.1),
         )
     return None
@@ -135,14 +161,17 @@ def glass_partition(
             a, b = c - perp * half, c + perp * half
             return GlassSpec(
                 name=f"{lay.name}_glass_partition",
-                start=(float(a[0]), float(a[1])), end=(float(b[0]), float(b[1])),
-                height_m=min(2.0, lay.wall_height_m - 0.05), thickness_m=0.02,
+                start=(float(a[0]), float(a[1])),
+                end=(float(b[0]), float(b[1])),
+                height_m=min(2.0, lay.wall_height_m - 0.05),
+                thickness_m=0.02,
             )
     return None
 
 
-def _obstacle_at(f: Furnisher, item: Item, c: np.ndarray, yaw: float,
-                 width_m: float | None = None) -> bool:
+def _obstacle_at(
+    f: Furnisher, item: Item, c: np.ndarray, yaw: float, width_m: float | None = None
+) -> bool:
     sx, sy, sz = f._size(item)
     if width_m is not None:
         sy = width_m
@@ -164,8 +193,9 @@ def place_obstacles(
         if layout == "single":
             c = start + u * length * rng.uniform(0.4, 0.6) + perp * rng.uniform(-0.12, 0.12)
             item = OBSTACLES[int(rng.integers(len(OBSTACLES)))]
-            placed += _obstacle_at(f, item, c, float(rng.uniform(-math.pi, math.pi)),
-                                   width_m=_width(item, rng))
+            placed += _obstacle_at(
+                f, item, c, float(rng.uniform(-math.pi, math.pi)), width_m=_width(item, rng)
+            )
             if placed == 1:
                 return 1
         elif layout == "staggered":
@@ -177,8 +207,9 @@ def place_obstacles(
             n0 = len(f.objects)
             ok = _obstacle_at(f, BOX, c1, yaw_line, width_m=float(rng.uniform(0.6, 0.9)))
             second = OBSTACLES[int(rng.integers(len(OBSTACLES)))]
-            if ok and _obstacle_at(f, second, c2, float(rng.uniform(-math.pi, math.pi)),
-                                   width_m=_width(second, rng)):
+            if ok and _obstacle_at(
+                f, second, c2, float(rng.uniform(-math.pi, math.pi)), width_m=_width(second, rng)
+            ):
                 return 2
             _rollback(f, n0)
         else:  # gap: two obstacles side by side, the line through their gap

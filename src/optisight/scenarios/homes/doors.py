@@ -72,8 +72,9 @@ def _draw_dead_ends(recipe: HomeRecipe, rng: np.random.Generator) -> list[DeadEn
     return kinds
 
 
-def _door_opening(lay: Layout, name: str, kind: str, s_m: float, width_m: float,
-                  **kw: object) -> OpeningSpec:
+def _door_opening(
+    lay: Layout, name: str, kind: str, s_m: float, width_m: float, **kw: object
+) -> OpeningSpec:
     return OpeningSpec(
         name=name,
         kind=kind,  # type: ignore[arg-type]
@@ -97,10 +98,20 @@ def _place_exit(lay: Layout, rng: np.random.Generator) -> None:
     m = lay.half_t + 0.15 + w / 2
     s_door = float(rng.uniform(lo + m, hi - m))
     leaf = str(rng.choice(["none", "open_left", "open_right"]))
-    lay.add_opening(k, _door_opening(
-        lay, f"{lay.name}_exit", "doorway", s_door, w, is_exit=True, leaf=leaf,
-        leaf_side="right", leaf_angle_deg=float(rng.uniform(75.0, 100.0)),
-    ))
+    lay.add_opening(
+        k,
+        _door_opening(
+            lay,
+            f"{lay.name}_exit",
+            "doorway",
+            s_door,
+            w,
+            is_exit=True,
+            leaf=leaf,
+            leaf_side="right",
+            leaf_angle_deg=float(rng.uniform(75.0, 100.0)),
+        ),
+    )
     lay.outside[k].append((lo - lay.thickness_m, hi + lay.thickness_m))
     lay.doors.append(Door(f"{lay.name}_exit", "exit", k, s_door, w, True, f"{lay.name}_hallway"))
     n_out = -lay.inward(k)
@@ -110,13 +121,26 @@ def _place_exit(lay: Layout, rng: np.random.Generator) -> None:
     # the far wall starts flush with one side wall; the other side wall covers its last 2 ht
     c_home = float(rng.uniform(0.1 + home_w / 2, span_len - lay.thickness_m - 0.1 - home_w / 2))
     hall_mat = str(rng.choice(WALL_PAINTS))
-    home_open = OpeningSpec(name=f"{lay.name}_home_opening", kind="doorway", center_m=c_home,
-                            width_m=home_w, height_m=lay.door_height_m,
-                            frame_material=lay.frame_material)
-    q0, q1 = lay.attach_room(f"{lay.name}_hallway", p0, p1, n_out, hall_depth, hall_mat,
-                             "tile_floor", (home_open,))
-    lay.attach_room(f"{lay.name}_home", q0, q1, n_out, float(rng.uniform(2.5, 3.5)),
-                    str(rng.choice(WALL_PAINTS)), "wood_floor")
+    home_open = OpeningSpec(
+        name=f"{lay.name}_home_opening",
+        kind="doorway",
+        center_m=c_home,
+        width_m=home_w,
+        height_m=lay.door_height_m,
+        frame_material=lay.frame_material,
+    )
+    q0, q1 = lay.attach_room(
+        f"{lay.name}_hallway", p0, p1, n_out, hall_depth, hall_mat, "tile_floor", (home_open,)
+    )
+    lay.attach_room(
+        f"{lay.name}_home",
+        q0,
+        q1,
+        n_out,
+        float(rng.uniform(2.5, 3.5)),
+        str(rng.choice(WALL_PAINTS)),
+        "wood_floor",
+    )
 
 
 _DEAD_END_SIZES: dict[str, tuple[tuple[float, float], tuple[float, float], tuple[float, float]]] = {
@@ -146,16 +170,28 @@ def _place_dead_end(lay: Layout, kind: str, i: int, rng: np.random.Generator) ->
     name = f"{lay.name}_{kind}_{i}"
     room = f"{lay.name}_{kind}_room_{i}" if kind != "closed_door" else ""
     if kind == "closed_door":
-        lay.add_opening(k, _door_opening(lay, name, "closet_door", s_door, w,
-                                         panel_material="door_panel"))
+        lay.add_opening(
+            k, _door_opening(lay, name, "closet_door", s_door, w, panel_material="door_panel")
+        )
         lay.outside[k].append((lo, hi))
         lay.doors.append(Door(name, kind, k, s_door, w, False, room))
         return
     leaf = "none"
     if kind == "bathroom" and rng.uniform() < 0.6:
         leaf = str(rng.choice(["open_left", "open_right"]))
-    lay.add_opening(k, _door_opening(lay, name, "doorway", s_door, w, leaf=leaf,
-                                     leaf_side="right", leaf_angle_deg=float(rng.uniform(80, 95))))
+    lay.add_opening(
+        k,
+        _door_opening(
+            lay,
+            name,
+            "doorway",
+            s_door,
+            w,
+            leaf=leaf,
+            leaf_side="right",
+            leaf_angle_deg=float(rng.uniform(80, 95)),
+        ),
+    )
     lay.outside[k].append((lo - lay.thickness_m, hi + lay.thickness_m))
     lay.doors.append(Door(name, kind, k, s_door, w, kind != "balcony", room))
     a, d, _ = lay.edge(k)
@@ -163,15 +199,26 @@ def _place_dead_end(lay: Layout, kind: str, i: int, rng: np.random.Generator) ->
     if kind == "bathroom" and leaf != "none":
         clear = max(clear, w + 0.45)
     floor = {"closet": lay.floor_material, "bathroom": "tile_floor", "balcony": "tile_floor"}
-    lay.attach_room(room, a + d * lo, a + d * hi, -lay.inward(k), clear + lay.thickness_m,
-                    "paint_white" if kind == "bathroom" else lay.wall_material, floor[kind])
+    lay.attach_room(
+        room,
+        a + d * lo,
+        a + d * hi,
+        -lay.inward(k),
+        clear + lay.thickness_m,
+        "paint_white" if kind == "bathroom" else lay.wall_material,
+        floor[kind],
+    )
     if kind == "balcony":
         c = lay.point(k, s_door)
-        lay.glass.append(GlassSpec(
-            name=f"{name}_glass",
-            start=round_xy(c - d * w / 2), end=round_xy(c + d * w / 2),
-            height_m=lay.door_height_m, thickness_m=0.02,
-        ))
+        lay.glass.append(
+            GlassSpec(
+                name=f"{name}_glass",
+                start=round_xy(c - d * w / 2),
+                end=round_xy(c + d * w / 2),
+                height_m=lay.door_height_m,
+                thickness_m=0.02,
+            )
+        )
 
 
 def _start_room_lights(lay: Layout, rng: np.random.Generator) -> None:
@@ -182,7 +229,10 @@ def _start_room_lights(lay: Layout, rng: np.random.Generator) -> None:
         x = lay.width_m * (f if along_x else 0.5) + float(rng.uniform(-0.3, 0.3))
         y = lay.depth_m * (0.5 if along_x else f) + float(rng.uniform(-0.3, 0.3))
         g = float(rng.uniform(0.4, 0.6))
-        lay.lights.append(LightSpec(
-            name=f"{lay.name}_room_light_{j}", position=(x, y, lay.wall_height_m - 0.05),
-            diffuse=(g, g, g * float(rng.uniform(0.9, 1.0))),
-        ))
+        lay.lights.append(
+            LightSpec(
+                name=f"{lay.name}_room_light_{j}",
+                position=(x, y, lay.wall_height_m - 0.05),
+                diffuse=(g, g, g * float(rng.uniform(0.9, 1.0))),
+            )
+        )

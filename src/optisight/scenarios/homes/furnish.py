@@ -39,31 +39,59 @@ class Item:
 _WOODS = ((0.5, 0.33, 0.2), (0.62, 0.48, 0.32), (0.36, 0.24, 0.15), (0.8, 0.78, 0.74))
 _FABRICS = ((0.3, 0.4, 0.6), (0.55, 0.3, 0.28), (0.4, 0.45, 0.38), (0.6, 0.58, 0.55))
 
-BED = Item("bed", "bed", (1.95, 2.1), (0.9, 1.8), (0.8, 1.1),
-           ((0.75, 0.72, 0.65), (0.6, 0.65, 0.75)))
+BED = Item(
+    "bed", "bed", (1.95, 2.1), (0.9, 1.8), (0.8, 1.1), ((0.75, 0.72, 0.65), (0.6, 0.65, 0.75))
+)
 NIGHTSTAND = Item("nightstand", "nightstand", (0.38, 0.45), (0.4, 0.5), (0.5, 0.62), _WOODS)
 WARDROBE = Item("wardrobe", "wardrobe", (0.55, 0.62), (1.0, 1.8), (1.9, 2.2), _WOODS)
 DESK = Item("desk", "desk", (0.55, 0.7), (1.0, 1.4), (0.72, 0.76), _WOODS)
-CHAIR = Item("chair", "chair", (0.45, 0.52), (0.45, 0.52), (0.85, 0.95),
-             ((0.3, 0.3, 0.34), *_WOODS))
+CHAIR = Item(
+    "chair", "chair", (0.45, 0.52), (0.45, 0.52), (0.85, 0.95), ((0.3, 0.3, 0.34), *_WOODS)
+)
 SHELF = Item("shelf", "bookshelf", (0.3, 0.38), (0.7, 1.1), (1.2, 2.0), _WOODS)
-CABINET = Item("nightstand", "filing cabinet", (0.45, 0.55), (0.4, 0.5), (0.65, 0.75),
-               ((0.5, 0.52, 0.55), (0.3, 0.32, 0.35)))
+CABINET = Item(
+    "nightstand",
+    "filing cabinet",
+    (0.45, 0.55),
+    (0.4, 0.5),
+    (0.65, 0.75),
+    ((0.5, 0.52, 0.55), (0.3, 0.32, 0.35)),
+)
 SOFA = Item("sofa", "sofa", (0.85, 0.95), (1.7, 2.3), (0.8, 0.9), _FABRICS)
 ARMCHAIR = Item("chair", "armchair", (0.7, 0.8), (0.7, 0.8), (0.8, 0.9), _FABRICS)
 COFFEE = Item("coffee_table", "coffee table", (0.5, 0.65), (0.9, 1.2), (0.38, 0.45), _WOODS)
 TV = Item("tv_stand", "tv stand", (0.4, 0.48), (1.2, 1.8), (1.05, 1.3), _WOODS)
-COUNTER = Item("counter", "kitchen counter", (0.6, 0.62), (1.2, 2.4), (0.88, 0.92),
-               ((0.85, 0.85, 0.82), (0.45, 0.5, 0.55), (0.6, 0.5, 0.38)))
-FRIDGE = Item("wardrobe", "refrigerator", (0.65, 0.72), (0.6, 0.75), (1.75, 1.95),
-              ((0.9, 0.9, 0.9), (0.6, 0.62, 0.64)))
+COUNTER = Item(
+    "counter",
+    "kitchen counter",
+    (0.6, 0.62),
+    (1.2, 2.4),
+    (0.88, 0.92),
+    ((0.85, 0.85, 0.82), (0.45, 0.5, 0.55), (0.6, 0.5, 0.38)),
+)
+FRIDGE = Item(
+    "wardrobe",
+    "refrigerator",
+    (0.65, 0.72),
+    (0.6, 0.75),
+    (1.75, 1.95),
+    ((0.9, 0.9, 0.9), (0.6, 0.62, 0.64)),
+)
 TABLE = Item("table", "table", (0.8, 0.95), (1.1, 1.6), (0.73, 0.77), _WOODS)
-BOX = Item("box", "box", (0.3, 0.6), (0.3, 0.6), (0.25, 0.6),
-           ((0.62, 0.46, 0.28), (0.7, 0.6, 0.45)))
-BAG = Item("bag", "bag", (0.25, 0.35), (0.35, 0.5), (0.3, 0.45),
-           ((0.2, 0.25, 0.4), (0.5, 0.2, 0.2)))
-BIN = Item("bin", "trash bin", (0.28, 0.36), (0.28, 0.36), (0.4, 0.6),
-           ((0.35, 0.38, 0.42), (0.8, 0.8, 0.8)))
+BOX = Item(
+    "box", "box", (0.3, 0.6), (0.3, 0.6), (0.25, 0.6), ((0.62, 0.46, 0.28), (0.7, 0.6, 0.45))
+)
+BAG = Item(
+    "bag", "bag", (0.25, 0.35), (0.35, 0.5), (0.3, 0.45), ((0.2, 0.25, 0.4), (0.5, 0.2, 0.2))
+)
+BIN = Item(
+    "bin",
+    "trash bin",
+    (0.28, 0.36),
+    (0.28, 0.36),
+    (0.4, 0.6),
+    ((0.35, 0.38, 0.42), (0.8, 0.8, 0.8)),
+)
 PLANT = Item("plant", "potted plant", (0.35, 0.55), (0.35, 0.55), (0.6, 1.3), ((0.55, 0.35, 0.25),))
 CLUTTER = (BOX, BAG, BIN, PLANT)
 
@@ -83,8 +111,12 @@ class Furnisher:
         for door in lay.doors:
             c = lay.point(door.edge, door.s_m, ht + DOOR_KEEP_OUT_M / 2)
             self.placed.keep_out.append(
-                Rect((float(c[0]), float(c[1])), edge_angle_rad(lay, door.edge),
-                     DOOR_KEEP_OUT_M, door.width_m + 0.3)
+                Rect(
+                    (float(c[0]), float(c[1])),
+                    edge_angle_rad(lay, door.edge),
+                    DOOR_KEEP_OUT_M,
+                    door.width_m + 0.3,
+                )
             )
 
     # ---- primitives -------------------------------------------------------------------------
@@ -244,8 +276,12 @@ def _kitchen(f: Furnisher) -> None:
     table = f.loose(TABLE, margin_m=0.9)
     if table is not None:
         for sign in (1.0, -1.0)[: int(f.rng.integers(1, 3))]:
-            side = Rect(table.center, _wrap(table.yaw_rad + (0 if sign > 0 else math.pi)),
-                        table.sx_m, table.sy_m)
+            side = Rect(
+                table.center,
+                _wrap(table.yaw_rad + (0 if sign > 0 else math.pi)),
+                table.sx_m,
+                table.sy_m,
+            )
             f.in_front(CHAIR, side, -0.1, facing_back=True)
     if f.rng.uniform() < 0.5:
         f.against_wall(SHELF)
@@ -260,8 +296,9 @@ ROOM_FURNITURE: dict[RoomType, Callable[[Furnisher], None]] = {
 """The core furniture of each room type."""
 
 
-def furnish(lay: Layout, room_type: RoomType, n_objects: int, rng: np.random.Generator
-            ) -> Furnisher:
+def furnish(
+    lay: Layout, room_type: RoomType, n_objects: int, rng: np.random.Generator
+) -> Furnisher:
     """Furnish the start room with its room type's core pieces, then clutter up to
     ``n_objects`` objects (fewer if the room is full; the validator checks the count)."""
     f = Furnisher(lay, rng)
@@ -284,16 +321,31 @@ def furnish_attached(lay: Layout, rng: np.random.Generator) -> list[ObjectSpec]:
         span = float(np.linalg.norm(p1 - p0))
         far = depth - lay.half_t
         yaw = math.atan2(-n_out[1], -n_out[0])
-        items = [("counter", "vanity", (0.5, 0.9, 0.85), 0.3), ("bin", "trash bin",
-                 (0.3, 0.3, 0.45), 0.8)] if kind == "bathroom" else [
-                 ("plant", "potted plant", (0.45, 0.45, 1.0), float(rng.uniform(0.2, 0.8)))]
+        items = (
+            [
+                ("counter", "vanity", (0.5, 0.9, 0.85), 0.3),
+                ("bin", "trash bin", (0.3, 0.3, 0.45), 0.8),
+            ]
+            if kind == "bathroom"
+            else [("plant", "potted plant", (0.45, 0.45, 1.0), float(rng.uniform(0.2, 0.8)))]
+        )
         for i, (k, label, size, frac) in enumerate(items):
-            s = lay.thickness_m + size[1] / 2 + 0.05 + frac * (span - 2 * lay.thickness_m
-                                                            - size[1] - 0.1)
+            s = (
+                lay.thickness_m
+                + size[1] / 2
+                + 0.05
+                + frac * (span - 2 * lay.thickness_m - size[1] - 0.1)
+            )
             c = p0 + d * s + n_out * (far - size[0] / 2 - 0.02)
-            out.append(ObjectSpec(
-                name=f"{room}_{k}_{i}", kind=k, label=label,  # type: ignore[arg-type]
-                position=(float(c[0]), float(c[1])), yaw_deg=math.degrees(yaw), size=size,
-                color=(0.85, 0.85, 0.85) if k != "plant" else (0.55, 0.35, 0.25),
-            ))
+            out.append(
+                ObjectSpec(
+                    name=f"{room}_{k}_{i}",
+                    kind=k,
+                    label=label,  # type: ignore[arg-type]
+                    position=(float(c[0]), float(c[1])),
+                    yaw_deg=math.degrees(yaw),
+                    size=size,
+                    color=(0.85, 0.85, 0.85) if k != "plant" else (0.55, 0.35, 0.25),
+                )
+            )
     return out

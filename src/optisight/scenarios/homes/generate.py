@@ -107,8 +107,9 @@ def _assemble(
 def _draw(recipe: HomeRecipe, rng: np.random.Generator) -> SceneSpec:
     lay = draw_layout(recipe, recipe.name.replace("-", "_"), rng)
     windows(lay, rng)
-    decor = door_paintings(lay, int(rng.integers(recipe.door_paintings[0],
-                                                 recipe.door_paintings[1] + 1)), rng)
+    decor = door_paintings(
+        lay, int(rng.integers(recipe.door_paintings[0], recipe.door_paintings[1] + 1)), rng
+    )
     n_obj = int(rng.integers(recipe.objects[0], recipe.objects[1] + 1))
     f = furnish(lay, recipe.room_type, max(n_obj - _N_OBSTACLES[recipe.obstacles], 2), rng)
     extra = furnish_attached(lay, rng)
@@ -132,9 +133,16 @@ def _draw(recipe: HomeRecipe, rng: np.random.Generator) -> SceneSpec:
         decor.append(mirror)
         spec1 = _assemble(lay, f.objects + extra, decor, glass, None)
     yaw = _start_yaw(recipe, lay, spec1, xy, goal, aim, rng)
-    return _assemble(lay, f.objects + extra, decor, glass,
-                     StartSpec(position=(round(float(xy[0]), 6), round(float(xy[1]), 6)),
-                               yaw_deg=round(math.degrees(yaw), 6)))
+    return _assemble(
+        lay,
+        f.objects + extra,
+        decor,
+        glass,
+        StartSpec(
+            position=(round(float(xy[0]), 6), round(float(xy[1]), 6)),
+            yaw_deg=round(math.degrees(yaw), 6),
+        ),
+    )
 
 
 def _exit_inner_point(lay: Layout) -> np.ndarray:
@@ -142,8 +150,9 @@ def _exit_inner_point(lay: Layout) -> np.ndarray:
     return lay.point(door.edge, door.s_m, lay.half_t + 0.3)
 
 
-def _start_position(recipe: HomeRecipe, lay: Layout, spec: SceneSpec, space: FreeSpace,
-                    rng: np.random.Generator) -> np.ndarray:
+def _start_position(
+    recipe: HomeRecipe, lay: Layout, spec: SceneSpec, space: FreeSpace, rng: np.random.Generator
+) -> np.ndarray:
     r = ROBOT_RADIUS_M
     exit_door = next(d for d in lay.doors if d.kind == "exit")
     for _ in range(40):
@@ -163,8 +172,9 @@ def _start_position(recipe: HomeRecipe, lay: Layout, spec: SceneSpec, space: Fre
         elif recipe.viewpoint == "far":
             k = (lay.exit_edge + 2) % 4
             _, _, length = lay.edge(k)
-            xy = lay.point(k, float(rng.uniform(0.5, length - 0.5)),
-                           lay.half_t + float(rng.uniform(0.4, 1.0)))
+            xy = lay.point(
+                k, float(rng.uniform(0.5, length - 0.5)), lay.half_t + float(rng.uniform(0.4, 1.0))
+            )
             need = r + 0.1
         else:
             return _free_cell(lay, spec, space, rng)
@@ -173,8 +183,9 @@ def _start_position(recipe: HomeRecipe, lay: Layout, spec: SceneSpec, space: Fre
     raise LayoutError(f"no free start for viewpoint {recipe.viewpoint!r}")
 
 
-def _free_cell(lay: Layout, spec: SceneSpec, space: FreeSpace, rng: np.random.Generator
-               ) -> np.ndarray:
+def _free_cell(
+    lay: Layout, spec: SceneSpec, space: FreeSpace, rng: np.random.Generator
+) -> np.ndarray:
     """A uniformly drawn cell centre of the start room with 15 cm to spare around the robot,
     at least 2 m from the way out."""
     ok = (space.clearance_m >= ROBOT_RADIUS_M + 0.15).ravel()
@@ -187,8 +198,9 @@ def _free_cell(lay: Layout, spec: SceneSpec, space: FreeSpace, rng: np.random.Ge
     return pool[int(rng.integers(len(pool)))]
 
 
-def _mirror(lay: Layout, f: Furnisher, spec: SceneSpec, xy: np.ndarray,
-            rng: np.random.Generator) -> tuple[DecorSpec, np.ndarray]:
+def _mirror(
+    lay: Layout, f: Furnisher, spec: SceneSpec, xy: np.ndarray, rng: np.random.Generator
+) -> tuple[DecorSpec, np.ndarray]:
     shapes = occluders(spec)
     doors = [d for d in lay.doors if d.passable]
     for j in (int(e) for e in rng.permutation(len(doors))):
@@ -202,8 +214,15 @@ def _mirror(lay: Layout, f: Furnisher, spec: SceneSpec, xy: np.ndarray,
     raise LayoutError("no wall stretch where a mirror would show a doorway")
 
 
-def _start_yaw(recipe: HomeRecipe, lay: Layout, spec: SceneSpec, xy: np.ndarray,
-               goal: np.ndarray, aim: np.ndarray | None, rng: np.random.Generator) -> float:
+def _start_yaw(
+    recipe: HomeRecipe,
+    lay: Layout,
+    spec: SceneSpec,
+    xy: np.ndarray,
+    goal: np.ndarray,
+    aim: np.ndarray | None,
+    rng: np.random.Generator,
+) -> float:
     def toward(p: np.ndarray, spread_deg: float) -> float:
         v = p - xy
         return math.atan2(v[1], v[0]) + math.radians(float(rng.uniform(-spread_deg, spread_deg)))

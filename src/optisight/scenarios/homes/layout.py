@@ -38,8 +38,15 @@ CLOSET_DEPTH_M = (0.5, 1.5)
 """Clear depth of an open closet (inner face to inner face)."""
 
 WALL_PAINTS = (
-    "paint_beige", "paint_white", "paint_blue", "paint_green", "paint_grey", "paint_yellow",
-    "paint_terracotta", "paint_lavender", "paint_sage",
+    "paint_beige",
+    "paint_white",
+    "paint_blue",
+    "paint_green",
+    "paint_grey",
+    "paint_yellow",
+    "paint_terracotta",
+    "paint_lavender",
+    "paint_sage",
 )
 FLOORS = {
     "bedroom": ("wood_floor", "carpet"),
@@ -147,8 +154,9 @@ class Layout:
             spans.append((s, length - m))
         return spans
 
-    def draw_span(self, k: int, length_m: float, rng: np.random.Generator,
-                  taken: list[Span]) -> Span | None:
+    def draw_span(
+        self, k: int, length_m: float, rng: np.random.Generator, taken: list[Span]
+    ) -> Span | None:
         """A random ``length_m`` span on edge ``k`` avoiding ``taken``; ``None`` if none fits."""
         fits = [(lo, hi) for lo, hi in self.free_spans(k, taken) if hi - lo >= length_m]
         if not fits:
@@ -166,8 +174,12 @@ class Layout:
 
     def add_opening(self, k: int, o: OpeningSpec) -> None:
         self.openings[k].append(o)
-        self.reserved[k].append((o.center_m + self.half_t - o.width_m / 2 - 0.15,
-                                 o.center_m + self.half_t + o.width_m / 2 + 0.15))
+        self.reserved[k].append(
+            (
+                o.center_m + self.half_t - o.width_m / 2 - 0.15,
+                o.center_m + self.half_t + o.width_m / 2 + 0.15,
+            )
+        )
 
     def start_walls(self) -> list[WallSpec]:
         out = []
@@ -227,9 +239,11 @@ class Layout:
         self.attached[room] = (p0, p1, n_out, depth_m)
         mid = (p0 + p1 + q0 + q1) / 4.0
         self.lights.append(
-            LightSpec(name=f"{room}_light", position=(float(mid[0]), float(mid[1]),
-                                                       self.wall_height_m - 0.05),
-                      diffuse=(0.5, 0.5, 0.48))
+            LightSpec(
+                name=f"{room}_light",
+                position=(float(mid[0]), float(mid[1]), self.wall_height_m - 0.05),
+                diffuse=(0.5, 0.5, 0.48),
+            )
         )
         return q0, q1
 

@@ -43,8 +43,7 @@ class FreeSpace:
         free: ``(rows, cols) bool`` cells where the robot centre may stand.
     """
 
-    def __init__(self, spec: SceneSpec, robot_radius_m: float, resolution_m: float = 0.05
-                 ) -> None:
+    def __init__(self, spec: SceneSpec, robot_radius_m: float, resolution_m: float = 0.05) -> None:
         self.spec, self.radius_m, self.res = spec, robot_radius_m, resolution_m
         self.shape, self.origin = grid_geometry(spec, resolution_m, 0.3)
         self.centres = cell_centers(self.shape, self.origin, resolution_m)
@@ -58,8 +57,10 @@ class FreeSpace:
 
     def cell(self, xy: Any) -> tuple[int, int]:
         """``(row, col)`` of the cell holding ``xy``."""
-        return (math.floor((float(xy[1]) - self.origin[1]) / self.res),
-                math.floor((float(xy[0]) - self.origin[0]) / self.res))
+        return (
+            math.floor((float(xy[1]) - self.origin[1]) / self.res),
+            math.floor((float(xy[0]) - self.origin[0]) / self.res),
+        )
 
     def room_mask(self, room_name: str) -> np.ndarray:
         """``(rows, cols) bool`` cells whose centre lies in the named room."""

@@ -101,8 +101,10 @@ class HomeRecipe(BaseModel):
             raise ValueError(f"objects must satisfy 4 <= min <= max <= 15, got {self.objects}")
         if self.door_paintings[0] > self.door_paintings[1] or self.door_paintings[0] < 0:
             raise ValueError("door_paintings must be (min, max) with 0 <= min <= max")
-        for label, (a, b) in (("room_width_m", self.room_width_m),
-                              ("room_depth_m", self.room_depth_m)):
+        for label, (a, b) in (
+            ("room_width_m", self.room_width_m),
+            ("room_depth_m", self.room_depth_m),
+        ):
             if not 2.5 <= a <= b <= 12.0:
                 raise ValueError(f"{label} must satisfy 2.5 <= min <= max <= 12, got {(a, b)}")
         open_pool = {"closet", "bathroom"}

@@ -107,8 +107,9 @@ def _yaw(spec: SceneSpec) -> float:
     return math.radians(spec.start.yaw_deg)
 
 
-def category_problem(spec: SceneSpec, recipe: HomeRecipe, space: FreeSpace,
-                     hall: np.ndarray) -> str:
+def category_problem(
+    spec: SceneSpec, recipe: HomeRecipe, space: FreeSpace, hall: np.ndarray
+) -> str:
     """Why the instance does not test its recipe's category ("" when it does)."""
     assert spec.start is not None
     xy = np.asarray(spec.start.position, dtype=float)
@@ -120,31 +121,42 @@ def category_problem(spec: SceneSpec, recipe: HomeRecipe, space: FreeSpace,
         why = _obstacle_problem(spec, recipe.obstacles, xy, exit_pts.mean(axis=0))
         if why:
             return why
-    passable = [n for n, k in start_room_openings(spec) if k == "doorway"
-                and n != exit_name and not _glazed(spec, n)]
+    passable = [
+        n
+        for n, k in start_room_openings(spec)
+        if k == "doorway" and n != exit_name and not _glazed(spec, n)
+    ]
     if len(passable) < recipe.min_open_dead_ends:
         return f"{len(passable)} open dead ends, recipe wants {recipe.min_open_dead_ends}"
     if recipe.category == "semantic-disambiguation":
-        seen = [n for n in passable if visible(spec, xy, yaw, HFOV_DEG,
-                                               opening_points(spec, n), shapes).any()]
+        seen = [
+            n
+            for n in passable
+            if visible(spec, xy, yaw, HFOV_DEG, opening_points(spec, n), shapes).any()
+        ]
         if not seen:
             return "no open dead-end doorway visible from the start"
-    if recipe.start_view == "exit_hidden" and visible(spec, xy, yaw, HFOV_DEG, exit_pts,
-                                                      shapes).any():
+    if (
+        recipe.start_view == "exit_hidden"
+        and visible(spec, xy, yaw, HFOV_DEG, exit_pts, shapes).any()
+    ):
         return "the way out is visible from the start"
     if recipe.viewpoint == "wall_close":
         ahead = xy + (WALL_CLOSE_M + 0.05) * np.array([math.cos(yaw), math.sin(yaw)])
-        wall_d = float(signed_distance_field([s for s in space.shapes if s.kind == "wall"],
-                                             xy)[0])
-        if wall_d > WALL_CLOSE_M + 0.02 or float(signed_distance_field(
-                [s for s in space.shapes if s.kind == "wall"], ahead)[0]) > 0.0:
+        wall_d = float(signed_distance_field([s for s in space.shapes if s.kind == "wall"], xy)[0])
+        if (
+            wall_d > WALL_CLOSE_M + 0.02
+            or float(signed_distance_field([s for s in space.shapes if s.kind == "wall"], ahead)[0])
+            > 0.0
+        ):
             return "no wall 0.3 m in front of the start"
     if recipe.viewpoint == "grazing":
         wall, o = spec.exit
         c = wall.point_at(o.center_m)
         v = c - xy
-        ang = math.degrees(math.asin(min(1.0, abs(float(v @ wall.left_normal))
-                                         / float(np.linalg.norm(v)))))
+        ang = math.degrees(
+            math.asin(min(1.0, abs(float(v @ wall.left_normal)) / float(np.linalg.norm(v))))
+        )
         if ang > GRAZING_MAX_DEG or not visible(spec, xy, yaw, HFOV_DEG, exit_pts, shapes).any():
             return f"the way out is not seen at a grazing angle ({ang:.0f} deg)"
     if recipe.viewpoint == "far" and space.geodesic_m(xy, hall) < FAR_MIN_M:
@@ -166,12 +178,10 @@ def _glazed(spec: SceneSpec, opening: str) -> bool:
 
 
 def _obstacle_problem(spec: SceneSpec, layout: str, xy: np.ndarray, goal: np.ndarray) -> str:
-    obstacles = [s for s in footprint_shapes(spec)
-                 if s.kind == "object" and "_obstacle_" in s.name]
+    obstacles = [s for s in footprint_shapes(spec) if s.kind == "object" and "_obstacle_" in s.name]
     n = int(np.linalg.norm(goal - xy) / 0.02) + 2
     line = xy + np.linspace(0.0, 1.0, n)[:, None] * (goal - xy)
-    on_line = [s for s in obstacles
-               if float(s.signed_distance(line).min()) < ROBOT_RADIUS_M]
+    on_line = [s for s in obstacles if float(s.signed_distance(line).min()) < ROBOT_RADIUS_M]
     if layout in ("single", "staggered"):
         want = 1 if layout == "single" else 2
         if len(on_line) < want:
@@ -180,8 +190,9 @@ def _obstacle_problem(spec: SceneSpec, layout: str, xy: np.ndarray, goal: np.nda
     if len(obstacles) != 2:
         return "the gap needs two obstacles"
     a, b = obstacles
-    gap = min(float(a.signed_distance(b.corners()).min()), float(b.signed_distance(
-        a.corners()).min()))
+    gap = min(
+        float(a.signed_distance(b.corners()).min()), float(b.signed_distance(a.corners()).min())
+    )
     crossing = all(float(s.signed_distance(line).min()) >= ROBOT_RADIUS_M for s in obstacles)
     if not (0.78 <= gap <= 1.02 and crossing):
         return f"no 0.8-1.0 m gap on the line (gap {gap:.2f} m)"
@@ -197,8 +208,10 @@ def _mirror_problem(spec: SceneSpec, xy: np.ndarray, yaw: float, shapes: list) -
         w = walls[d.wall]
         n_in = w.left_normal if d.side == "left" else -w.left_normal
         face = w.point_at(d.center_m) + n_in * (w.thickness_m / 2)
-        if not (in_fov(xy, yaw, HFOV_DEG, face[None])[0]
-                and line_of_sight(shapes, xy, face + n_in * 0.05)):
+        if not (
+            in_fov(xy, yaw, HFOV_DEG, face[None])[0]
+            and line_of_sight(shapes, xy, face + n_in * 0.05)
+        ):
             continue
         image = xy - 2 * float((xy - face) @ n_in) * n_in
         for name, kind in start_room_openings(spec):

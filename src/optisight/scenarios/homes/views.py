@@ -24,7 +24,8 @@ def occluders(spec: SceneSpec) -> list[Shape]:
     """Walls, door leaves and tall objects of the scene as 2D shapes."""
     tall = {o.name for o in spec.objects if o.size[2] >= OCCLUDER_MIN_HEIGHT_M}
     return [
-        s for s in footprint_shapes(spec)
+        s
+        for s in footprint_shapes(spec)
         if s.kind in ("wall", "door_leaf") or (s.kind == "object" and s.name in tall)
     ]
 
@@ -52,15 +53,20 @@ def line_of_sight(shapes: list[Shape], a_xy: Any, b_xy: Any, step_m: float = 0.0
 
 
 def visible(
-    spec: SceneSpec, cam_xy: Any, yaw_rad: float, hfov_deg: float, points_xy: Any,
+    spec: SceneSpec,
+    cam_xy: Any,
+    yaw_rad: float,
+    hfov_deg: float,
+    points_xy: Any,
     shapes: list[Shape] | None = None,
 ) -> np.ndarray:
     """``(N,) bool``: which target points the camera sees (field of view and sight line)."""
     pts = np.atleast_2d(np.asarray(points_xy, dtype=float))
     shapes = occluders(spec) if shapes is None else shapes
     fov = in_fov(cam_xy, yaw_rad, hfov_deg, pts)
-    return np.array([bool(f) and line_of_sight(shapes, cam_xy, p) for f, p in zip(fov, pts,
-                                                                                  strict=True)])
+    return np.array(
+        [bool(f) and line_of_sight(shapes, cam_xy, p) for f, p in zip(fov, pts, strict=True)]
+    )
 
 
 def opening_points(spec: SceneSpec, name: str, inset_m: float = 0.03, n: int = 5) -> np.ndarray:
@@ -76,6 +82,7 @@ def opening_points(spec: SceneSpec, name: str, inset_m: float = 0.03, n: int = 5
                 n_in = -n_in
             half = max(o.width_m / 2 - 0.1, 0.0)
             ss = o.center_m + np.linspace(-half, half, n)
-            return np.array([wall.point_at(s) + n_in * (wall.thickness_m / 2 + inset_m)
-                             for s in ss])
+            return np.array(
+                [wall.point_at(s) + n_in * (wall.thickness_m / 2 + inset_m) for s in ss]
+            )
     raise KeyError(name)

@@ -163,8 +163,11 @@ class _Builder:
         """The wall (one instance), then its doorways and windows along it, then its closets."""
         H, L = wall.height_m, wall.length_m
         cuts = sorted(
-            ((o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o) for o in wall.openings
-             if o.kind != "closet_door"),
+            (
+                (o.center_m - o.width_m / 2, o.center_m + o.width_m / 2, o)
+                for o in wall.openings
+                if o.kind != "closet_door"
+            ),
             key=lambda c: c[2].center_m,
         )
         parts: list[trimesh.Trimesh] = []
@@ -240,8 +243,9 @@ class _Builder:
 
     def _side_space(self, wall: WallSpec, o: OpeningSpec) -> tuple[float, float]:
         """Free wall length left and right of ``o`` for its casing (the MuJoCo rule)."""
-        spans = sorted((x.center_m - x.width_m / 2, x.center_m + x.width_m / 2, x.name)
-                       for x in wall.openings)
+        spans = sorted(
+            (x.center_m - x.width_m / 2, x.center_m + x.width_m / 2, x.name) for x in wall.openings
+        )
         i = next(k for k, sp in enumerate(spans) if sp[2] == o.name)
         lo, hi, _ = spans[i]
         left = lo if i == 0 else (lo - spans[i - 1][1]) / 2
@@ -355,20 +359,32 @@ def build_scene_instances(
     top = max(w.height_m for w in spec.walls)
     for room in spec.rooms:
         floor = [prim.flat_polygon(room.polygon, 0.0)]
-        b.add(f"{room.name}_floor", "floor", SemanticClass.FLOOR,
-              [(floor, prim.Surface.of(room.floor_material))])
+        b.add(
+            f"{room.name}_floor",
+            "floor",
+            SemanticClass.FLOOR,
+            [(floor, prim.Surface.of(room.floor_material))],
+        )
         if ceiling:
             lid = [prim.flat_polygon(room.polygon, top, facing_up=False)]
-            b.add(f"{room.name}_ceiling", "ceiling", SemanticClass.CEILING,
-                  [(lid, prim.Surface.of(CEILING_MATERIAL))])
+            b.add(
+                f"{room.name}_ceiling",
+                "ceiling",
+                SemanticClass.CEILING,
+                [(lid, prim.Surface.of(CEILING_MATERIAL))],
+            )
     for wall in spec.walls:
         b.wall(wall)
     for d in spec.decor:
         b.decor(d)
     for g in spec.glass:
         pane = prim.segment_box(g.start, g.end, g.thickness_m, g.bottom_m, g.bottom_m + g.height_m)
-        b.add(g.name, "glass", SemanticClass.GLASS,
-              [([pane], prim.Surface.of("glass", cfg.window_alpha))])
+        b.add(
+            g.name,
+            "glass",
+            SemanticClass.GLASS,
+            [([pane], prim.Surface.of("glass", cfg.window_alpha))],
+        )
     for obj in spec.objects:
         cls = SemanticClass.FURNITURE if obj.kind in FURNITURE_KINDS else SemanticClass.OBSTACLE
         b.add(obj.name, obj.label, cls, prim.object_groups(obj))

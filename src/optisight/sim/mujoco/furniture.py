@@ -22,8 +22,17 @@ from optisight.types import SemanticClass
 
 FURNITURE_KINDS = frozenset(
     {
-        "table", "chair", "shelf", "wardrobe", "bed", "sofa",
-        "desk", "nightstand", "counter", "tv_stand", "coffee_table",
+        "table",
+        "chair",
+        "shelf",
+        "wardrobe",
+        "bed",
+        "sofa",
+        "desk",
+        "nightstand",
+        "counter",
+        "tv_stand",
+        "coffee_table",
     }
 )
 """Object kinds labelled :attr:`SemanticClass.FURNITURE` (the rest are obstacles)."""
@@ -192,8 +201,9 @@ def _cabinet(sx: float, sy: float, sz: float, drawers: int) -> list[Part]:
     h = (sz - top - 0.06) / drawers
     for i in range(drawers):
         z0 = 0.05 + i * h
-        parts.append(_box("front", (hx - 0.015, -hy + 0.02, z0), (hx, hy - 0.02, z0 + h - 0.02),
-                          "soft"))
+        parts.append(
+            _box("front", (hx - 0.015, -hy + 0.02, z0), (hx, hy - 0.02, z0 + h - 0.02), "soft")
+        )
     return parts
 
 

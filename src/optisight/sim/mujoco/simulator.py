@@ -381,9 +381,7 @@ class MujocoSimulator:
             r.disable_segmentation_rendering()
             is_geom = seg[..., 1] == _GEOM
             ids = np.where(is_geom, c.geom_instance[np.where(is_geom, seg[..., 0], 0)], -1)
-            truth = GroundTruth(
-                ids.astype(np.int32), c.instances, c.openings, self._pose, T_true
-            )
+            truth = GroundTruth(ids.astype(np.int32), c.instances, c.openings, self._pose, T_true)
         depth = self._render_depth(r, intrinsics, T_true)
         if self._rgb_sensor is not None:
             rgb = self._rgb_sensor.apply(rgb)
@@ -410,8 +408,9 @@ class MujocoSimulator:
     ) -> np.ndarray:
         """The depth image: optics (glass, mirror) and the depth model as configured."""
         cfg = self.config
-        depth = render_sensor_depth(r, self.compiled, self._data, self._optics,
-                                    cfg.sensors.depth, intrinsics, T_true)
+        depth = render_sensor_depth(
+            r, self.compiled, self._data, self._optics, cfg.sensors.depth, intrinsics, T_true
+        )
         depth = np.where(depth >= cfg.depth_far_m, np.float32(np.inf), depth).astype(np.float32)
         if cfg.sensors.depth.enabled:
             assert self._depth_rng is not None

@@ -37,8 +37,15 @@ def test_same_seed_same_home_other_seeds_other_homes() -> None:
     assert len(exit_walls) >= 3 and len(sizes) == 10 and len(starts) == 10
 
 
-@pytest.mark.parametrize("name", ["single-obstacle-03", "semantic-disambiguation-03",
-                                  "extreme-viewpoint-03", "reflective-surface-04"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "single-obstacle-03",
+        "semantic-disambiguation-03",
+        "extreme-viewpoint-03",
+        "reflective-surface-04",
+    ],
+)
 def test_instances_stay_in_the_issue_ranges(name: str) -> None:
     for seed in range(2):
         spec = _home(name, seed)
@@ -53,8 +60,12 @@ def test_instances_stay_in_the_issue_ranges(name: str) -> None:
                     assert 0.7 <= o.width_m <= 1.1 and 2.0 <= o.height_m <= 2.4, o.name
         room_lights = [lt for lt in spec.lights if spec.start_room.contains(lt.position[:2])]
         assert len(room_lights) >= 2
-        styles = {(o.frame_material, o.height_m) for w in spec.walls for o in w.openings
-                  if o.kind in ("doorway", "closet_door") and "home_opening" not in o.name}
+        styles = {
+            (o.frame_material, o.height_m)
+            for w in spec.walls
+            for o in w.openings
+            if o.kind in ("doorway", "closet_door") and "home_opening" not in o.name
+        }
         assert len(styles) == 1  # every door of the home has the way out's style
 
 
@@ -98,30 +109,51 @@ def test_a_second_doorway_into_the_hallway_is_caught() -> None:
         {"name": f"box{i}", "kind": "box", "label": "box", "position": p, "size": [0.4, 0.4, 0.5]}
         for i, p in enumerate([(0.4, 0.4), (0.4, 2.6), (2.0, 0.4), (2.0, 2.6)])
     ]
-    spec = scene_from_dict({
-        "name": "two-ways",
-        "rooms": [
-            {"name": "two_room", "polygon": [[0, 0], [4, 0], [4, 3], [0, 3]], "is_start": True},
-            {"name": "two_hallway", "polygon": [[4, 0], [6, 0], [6, 3], [4, 3]]},
-        ],
-        "walls": [
-            {"name": "s", "start": [0, 0], "end": [6, 0]},
-            {"name": "e_in", "start": [4, 0], "end": [4, 3], "openings": [
-                {**door, "name": "exit", "center_m": 0.8, "is_exit": True},
-                {**door, "name": "other", "center_m": 2.2}]},
-            {"name": "n", "start": [6, 3], "end": [0, 3]},
-            {"name": "w", "start": [0, 3], "end": [0, 0]},
-            {"name": "e", "start": [6, 0], "end": [6, 3]},
-        ],
-        "objects": boxes,
-        "start": {"position": [1.2, 1.5], "yaw_deg": 0.0},
-    })
+    spec = scene_from_dict(
+        {
+            "name": "two-ways",
+            "rooms": [
+                {"name": "two_room", "polygon": [[0, 0], [4, 0], [4, 3], [0, 3]], "is_start": True},
+                {"name": "two_hallway", "polygon": [[4, 0], [6, 0], [6, 3], [4, 3]]},
+            ],
+            "walls": [
+                {"name": "s", "start": [0, 0], "end": [6, 0]},
+                {
+                    "name": "e_in",
+                    "start": [4, 0],
+                    "end": [4, 3],
+                    "openings": [
+                        {**door, "name": "exit", "center_m": 0.8, "is_exit": True},
+                        {**door, "name": "other", "center_m": 2.2},
+                    ],
+                },
+                {"name": "n", "start": [6, 3], "end": [0, 3]},
+                {"name": "w", "start": [0, 3], "end": [0, 0]},
+                {"name": "e", "start": [6, 0], "end": [6, 3]},
+            ],
+            "objects": boxes,
+            "start": {"position": [1.2, 1.5], "yaw_deg": 0.0},
+        }
+    )
     recipe = RECIPES["single-obstacle-01"].model_copy(update={"objects": (4, 6)})
     assert check_home(spec, recipe) == ["the hallway is reachable without the way out"]
-    closed = spec.model_copy(update={"walls": [
-        w if w.name != "e_in" else w.model_copy(update={"openings": [
-            w.openings[0], w.openings[1].model_copy(update={"kind": "closet_door"})]})
-        for w in spec.walls]})
+    closed = spec.model_copy(
+        update={
+            "walls": [
+                w
+                if w.name != "e_in"
+                else w.model_copy(
+                    update={
+                        "openings": [
+                            w.openings[0],
+                            w.openings[1].model_copy(update={"kind": "closet_door"}),
+                        ]
+                    }
+                )
+                for w in spec.walls
+            ]
+        }
+    )
     # with the second doorway closed, the check moves on to the category: nothing in the way
     assert check_home(closed, recipe) == ["0 obstacles block the straight line, want 1"]
 
@@ -135,7 +167,8 @@ def test_scenario_takes_the_start_from_the_scene() -> None:
         assert spec.start is not None
         assert (pose.x_m, pose.y_m) == spec.start.position
         assert math.degrees(pose.yaw_rad) == pytest.approx(
-            (spec.start.yaw_deg + 180.0) % 360.0 - 180.0)
+            (spec.start.yaw_deg + 180.0) % 360.0 - 180.0
+        )
     assert scenario.start_tilt_deg == -35.0
 
 

@@ -81,8 +81,12 @@ def test_textures_are_the_images_mujoco_uses(make_spec: SpecFactory, tmp_path: P
     scene = trimesh.load(export_scene(spec, tmp_path).glb, force="scene")
     mujoco_assets = compile_scene(spec, TINY).assets
     checked = set()
-    for name, material in (("south", "paint_beige"), ("start_floor", "wood_floor"),
-                           ("exit_leaf", "door_panel"), ("exit", "door_frame")):
+    for name, material in (
+        ("south", "paint_beige"),
+        ("start_floor", "wood_floor"),
+        ("exit_leaf", "door_panel"),
+        ("exit", "door_frame"),
+    ):
         for g in _nodes(scene, name):
             img = np.asarray(g.visual.material.baseColorTexture.convert("RGB"))
             assert np.array_equal(img, texture(material)), name
@@ -126,8 +130,7 @@ def test_unlit_brightness_follows_the_face_direction(
 
     scene = trimesh.load(export_scene(make_spec(), tmp_path).glb, force="scene")
     factors = {
-        round(float(g.visual.material.baseColorFactor[0]) / 255, 2)
-        for g in _nodes(scene, "box_1")
+        round(float(g.visual.material.baseColorFactor[0]) / 255, 2) for g in _nodes(scene, "box_1")
     }
     box_red = round(255 * 0.55)  # the spec's default object colour (0.55, 0.4, 0.3)
     assert factors == {round(round(box_red * f) / 255, 2) for f in BAKED_LIGHT.values()}
@@ -172,48 +175,147 @@ def house_dict() -> dict[str, Any]:
         "name": "house flat",
         "ceiling": True,
         "rooms": [
-            {"name": "living", "is_start": True, "floor_material": "tile_floor",
-             "polygon": [[0, 0], [5, 0], [5, 2], [3, 2], [3, 4], [0, 4]]},
-            {"name": "bedroom", "floor_material": "carpet",
-             "polygon": [[3, 2], [5, 2], [5, 4], [3, 4]]},
+            {
+                "name": "living",
+                "is_start": True,
+                "floor_material": "tile_floor",
+                "polygon": [[0, 0], [5, 0], [5, 2], [3, 2], [3, 4], [0, 4]],
+            },
+            {
+                "name": "bedroom",
+                "floor_material": "carpet",
+                "polygon": [[3, 2], [5, 2], [5, 4], [3, 4]],
+            },
             {"name": "hall", "polygon": [[5, 0], [7, 0], [7, 4], [5, 4]]},
         ],
         "walls": [
             {"name": "south", "start": [0, 0], "end": [7, 0], "material": "paint_white"},
             {"name": "east", "start": [7, 0], "end": [7, 4]},
-            {"name": "north", "start": [7, 4], "end": [0, 4], "openings": [
-                {"name": "north_win", "kind": "window", "center_m": 5.5, "width_m": 1.0,
-                 "height_m": 1.0, "sill_m": 0.9}]},
-            {"name": "west", "start": [0, 4], "end": [0, 0], "material": "paint_green",
-             "openings": [{"name": "closet", "kind": "closet_door", "center_m": 2.0,
-                           "width_m": 0.8, "height_m": 2.0}]},
-            {"name": "living_bed", "start": [3, 2], "end": [5, 2], "openings": [
-                {**door, "name": "bed_door", "center_m": 1.0, "leaf": "open_left",
-                 "leaf_side": "left"}]},
+            {
+                "name": "north",
+                "start": [7, 4],
+                "end": [0, 4],
+                "openings": [
+                    {
+                        "name": "north_win",
+                        "kind": "window",
+                        "center_m": 5.5,
+                        "width_m": 1.0,
+                        "height_m": 1.0,
+                        "sill_m": 0.9,
+                    }
+                ],
+            },
+            {
+                "name": "west",
+                "start": [0, 4],
+                "end": [0, 0],
+                "material": "paint_green",
+                "openings": [
+                    {
+                        "name": "closet",
+                        "kind": "closet_door",
+                        "center_m": 2.0,
+                        "width_m": 0.8,
+                        "height_m": 2.0,
+                    }
+                ],
+            },
+            {
+                "name": "living_bed",
+                "start": [3, 2],
+                "end": [5, 2],
+                "openings": [
+                    {
+                        **door,
+                        "name": "bed_door",
+                        "center_m": 1.0,
+                        "leaf": "open_left",
+                        "leaf_side": "left",
+                    }
+                ],
+            },
             {"name": "bed_west", "start": [3, 2], "end": [3, 4]},
-            {"name": "hall_wall", "start": [5, 0], "end": [5, 4], "openings": [
-                {**door, "name": "exit", "center_m": 1.0, "is_exit": True},
-                {**door, "name": "bed_hall", "center_m": 3.0, "leaf": "open_right",
-                 "leaf_side": "right"}]},
+            {
+                "name": "hall_wall",
+                "start": [5, 0],
+                "end": [5, 4],
+                "openings": [
+                    {**door, "name": "exit", "center_m": 1.0, "is_exit": True},
+                    {
+                        **door,
+                        "name": "bed_hall",
+                        "center_m": 3.0,
+                        "leaf": "open_right",
+                        "leaf_side": "right",
+                    },
+                ],
+            },
         ],
         "objects": [
-            {"name": "sofa", "kind": "sofa", "label": "sofa", "position": [1.5, 0.6],
-             "size": [1.6, 0.8, 0.8], "material": "fabric"},
-            {"name": "bed", "kind": "bed", "label": "bed", "position": [4.0, 3.2],
-             "size": [1.9, 0.9, 0.6]},
-            {"name": "crate", "kind": "box", "label": "box", "position": [2.0, 2.5],
-             "size": [0.5, 0.5, 0.5]},
-            {"name": "bench", "kind": "table", "label": "table", "position": [6.0, 3.0],
-             "size": [1.0, 0.5, 0.45], "material": "wood_dark"},
+            {
+                "name": "sofa",
+                "kind": "sofa",
+                "label": "sofa",
+                "position": [1.5, 0.6],
+                "size": [1.6, 0.8, 0.8],
+                "material": "fabric",
+            },
+            {
+                "name": "bed",
+                "kind": "bed",
+                "label": "bed",
+                "position": [4.0, 3.2],
+                "size": [1.9, 0.9, 0.6],
+            },
+            {
+                "name": "crate",
+                "kind": "box",
+                "label": "box",
+                "position": [2.0, 2.5],
+                "size": [0.5, 0.5, 0.5],
+            },
+            {
+                "name": "bench",
+                "kind": "table",
+                "label": "table",
+                "position": [6.0, 3.0],
+                "size": [1.0, 0.5, 0.45],
+                "material": "wood_dark",
+            },
         ],
         "decor": [
-            {"name": "hall_mirror", "kind": "mirror", "wall": "east", "side": "right",
-             "center_m": 2.0, "bottom_m": 0.4, "width_m": 0.6, "height_m": 1.4},
-            {"name": "fake_exit", "kind": "door_painting", "wall": "south", "side": "left",
-             "center_m": 1.0, "bottom_m": 0.0, "width_m": 0.8, "height_m": 2.0},
-            {"name": "landscape", "kind": "painting", "wall": "west", "side": "right",
-             "center_m": 3.3, "bottom_m": 1.2, "width_m": 0.6, "height_m": 0.4,
-             "material": "painting_landscape"},
+            {
+                "name": "hall_mirror",
+                "kind": "mirror",
+                "wall": "east",
+                "side": "right",
+                "center_m": 2.0,
+                "bottom_m": 0.4,
+                "width_m": 0.6,
+                "height_m": 1.4,
+            },
+            {
+                "name": "fake_exit",
+                "kind": "door_painting",
+                "wall": "south",
+                "side": "left",
+                "center_m": 1.0,
+                "bottom_m": 0.0,
+                "width_m": 0.8,
+                "height_m": 2.0,
+            },
+            {
+                "name": "landscape",
+                "kind": "painting",
+                "wall": "west",
+                "side": "right",
+                "center_m": 3.3,
+                "bottom_m": 1.2,
+                "width_m": 0.6,
+                "height_m": 0.4,
+                "material": "painting_landscape",
+            },
         ],
         "glass": [{"name": "screen", "start": [5.6, 1.8], "end": [6.4, 1.8]}],
     }
@@ -227,8 +329,18 @@ def test_a_multi_room_house_exports_with_mujocos_ids(tmp_path: Path) -> None:
     scene = trimesh.load(exp.glb, force="scene")
     names = {g.metadata["name"] for g in scene.geometry.values()}
     assert names == {i.name for i in exp.instances.values()}
-    assert {"living_floor", "bedroom_floor", "hall_floor", "bedroom_ceiling", "bed_door_leaf",
-            "bed_hall_leaf", "screen", "hall_mirror", "landscape", "closet"} <= names
+    assert {
+        "living_floor",
+        "bedroom_floor",
+        "hall_floor",
+        "bedroom_ceiling",
+        "bed_door_leaf",
+        "bed_hall_leaf",
+        "screen",
+        "hall_mirror",
+        "landscape",
+        "closet",
+    } <= names
     ply = trimesh.load(exp.semantic_mesh, process=False)
     ply_ids = set(np.unique(ply.metadata["_ply_raw"]["vertex"]["data"]["object_id"]).tolist())
     assert ply_ids == set(exp.instances)
@@ -237,12 +349,17 @@ def test_a_multi_room_house_exports_with_mujocos_ids(tmp_path: Path) -> None:
     assert set(ours) == set(mj)
     for name, o in ours.items():
         assert (o.instance_id, o.kind, o.is_exit) == (
-            mj[name].instance_id, mj[name].kind, mj[name].is_exit
+            mj[name].instance_id,
+            mj[name].kind,
+            mj[name].is_exit,
         ), name
         assert np.allclose(o.corners_world, mj[name].corners_world, atol=0.02), name
     # the L-shaped living room floor covers its 16 m^2 (triangulated, facing up)
     floor = trimesh.util.concatenate(
-        [trimesh.Trimesh(g.vertices, g.faces) for g in scene.geometry.values()
-         if g.metadata["name"] == "living_floor"]
+        [
+            trimesh.Trimesh(g.vertices, g.faces)
+            for g in scene.geometry.values()
+            if g.metadata["name"] == "living_floor"
+        ]
     )
     assert floor.area == pytest.approx(5 * 4 - 2 * 2)
