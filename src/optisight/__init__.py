@@ -9,9 +9,7 @@ public name is imported on first access (PEP 562)::
 
 from __future__ import annotations
 
-from typing import Any
-
-from optisight._lazy import lazy_attribute
+from optisight._lazy import lazy_module
 from optisight.errors import ConfigError as ConfigError
 from optisight.errors import MissingExtraError as MissingExtraError
 from optisight.errors import OptiSightError as OptiSightError
@@ -61,10 +59,4 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = sorted(["ConfigError", "MissingExtraError", "OptiSightError", "__version__", *_EXPORTS])
 
-
-def __getattr__(name: str) -> Any:
-    return lazy_attribute(__name__, _EXPORTS, name)
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_module(__name__, _EXPORTS)

@@ -5,9 +5,7 @@ Public names load on first access (PEP 562), so importing the package imports no
 
 from __future__ import annotations
 
-from typing import Any
-
-from optisight._lazy import lazy_attribute
+from optisight._lazy import lazy_module
 
 _EXPORTS: dict[str, str] = {
     "build_parser": "optisight.cli.main",
@@ -17,10 +15,4 @@ _EXPORTS: dict[str, str] = {
 
 __all__ = sorted(_EXPORTS)
 
-
-def __getattr__(name: str) -> Any:
-    return lazy_attribute(__name__, _EXPORTS, name)
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_module(__name__, _EXPORTS)

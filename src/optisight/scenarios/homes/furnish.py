@@ -340,8 +340,8 @@ def furnish_attached(lay: Layout, rng: np.random.Generator) -> list[ObjectSpec]:
             out.append(
                 ObjectSpec(
                     name=f"{room}_{k}_{i}",
-                    kind=k,
-                    label=label,  # type: ignore[arg-type]
+                    kind=k,  # type: ignore[arg-type]
+                    label=label,
                     position=(float(c[0]), float(c[1])),
                     yaw_deg=math.degrees(yaw),
                     size=size,
