@@ -29,6 +29,7 @@ PROBES: list[tuple[str, str, str]] = [
     ("perception/codec.py", "import torch", "torch"),
     ("types.py", "import httpx", "httpx"),
     ("reports/__init__.py", "import optisight.server.grounded_sam", "optisight.server"),
+    ("perception/__init__.py", "import optisight.reasoning.heuristic", "optisight.reasoning"),
 ]
 
 

@@ -6,7 +6,6 @@ Used by :mod:`optisight.reasoning.openai_client`.
 from __future__ import annotations
 
 import base64
-import io
 from typing import Any
 
 import httpx
@@ -14,12 +13,15 @@ import numpy as np
 from PIL import Image
 
 from optisight.errors import RemoteAuthError, RemoteError, RemoteProtocolError
+from optisight.perception.codec import ImageFormat, encode_image_bytes
 
 
 def encode_image(
     rgb: np.ndarray, *, max_side: int, image_format: str = "jpeg", jpeg_quality: int = 90
 ) -> tuple[str, tuple[int, int]]:
     """An ``(H, W, 3) uint8`` RGB image as a ``data:`` URL, downscaled to ``max_side``.
+
+    The bytes come from the wire codec (:func:`optisight.perception.codec.encode_image_bytes`).
 
     Returns:
         ``(data_url, (width, height))`` of the encoded image.
@@ -33,14 +35,9 @@ def encode_image(
         image = image.resize(
             (max(1, round(w * scale)), max(1, round(h * scale))), Image.Resampling.BILINEAR
         )
-    buf = io.BytesIO()
-    if image_format == "png":
-        image.save(buf, format="PNG")
-        mime = "image/png"
-    else:
-        image.save(buf, format="JPEG", quality=jpeg_quality)
-        mime = "image/jpeg"
-    url = f"data:{mime};base64,{base64.b64encode(buf.getvalue()).decode('ascii')}"
+    fmt: ImageFormat = "png" if image_format == "png" else "jpeg"
+    data = encode_image_bytes(np.asarray(image), fmt, jpeg_quality)
+    url = f"data:image/{fmt};base64,{base64.b64encode(data).decode('ascii')}"
     return url, image.size
 
 
