@@ -242,3 +242,17 @@ def test_openings_agree_with_the_mujoco_backend(make_spec: SpecFactory, tmp_path
         assert (o.kind, o.is_exit) == (t.kind, t.is_exit), name
         # same corner order; faces may sit a few millimetres apart (panel depths differ)
         assert np.allclose(o.corners_world, t.corners_world, atol=0.02), name
+
+
+def test_house_scenes_export_with_every_object_and_opening(tmp_path: Path) -> None:
+    from optisight.scenarios.suites import get_suite
+
+    for scenario in get_suite("house-smoke")[:3]:
+        spec = scenario.scene(0)
+        out = export_scene(spec, tmp_path / scenario.id)
+        assert out.glb.stat().st_size > 0 and out.triangle_count > 0
+        names = {info.name for info in out.instances.values()}
+        assert {o.name for o in spec.objects} <= names
+        door_like = sum(1 for w in spec.walls for o in w.openings if o.kind != "window")
+        assert len([o for o in out.openings if o.kind != "window"]) >= door_like
+        assert sum(o.is_exit for o in out.openings) == 1
