@@ -416,6 +416,8 @@ class DepthGeometryGrounder:
             top = float(h[below].max()) if below.any() else header_h
         else:
             header = "unseen"
+            if not (through & inner).any():  # seen through only at the run's edges
+                return _reject("nothing seen through inside the opening", edges)
             top = float(h[through & inner].max())
         if top > cfg.max_height_m:
             return _reject("taller than a door (wall end or gap)", edges)
