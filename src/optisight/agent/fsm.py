@@ -94,10 +94,7 @@ class OptiSightAgent:
         """One FSM tick: integrate the frame, handle a collision, drain queued actions, or run
         the current state's handler."""
         core, b = self.core, self.core.belief
-        if observation.step != self._integrated_step:  # each frame enters the map once
-            core.map.integrate(observation)
-            b.visit(observation.pose, core.config.visit_cell_m)
-            self._integrated_step = observation.step
+        self.integrate(observation)
         if last is not None and last.collided and b.state is not State.RECOVER:
             b.pending.clear()
             return enter_recover(core, b.state, "collision", observation, last)
@@ -105,6 +102,13 @@ class OptiSightAgent:
             action, reason = b.pending.popleft()
             return core.act(b.state, b.state, action, reason)
         return HANDLERS[b.state](core, observation)
+
+    def integrate(self, observation: Observation) -> None:
+        """Enter the frame into the map and the visit counts (once per frame)."""
+        if observation.step != self._integrated_step:
+            self.core.map.integrate(observation)
+            self.core.belief.visit(observation.pose, self.core.config.visit_cell_m)
+            self._integrated_step = observation.step
 
     def close(self) -> None:
         """Stop the background reasoner thread."""

@@ -130,6 +130,10 @@ POLICIES: dict[str, PolicySpec] = {
         privileged=True,
         summary="PRIVILEGED upper bound: follows the oracle's shortest path",
     ),
+    "random-doorway": PolicySpec(
+        "optisight.agent.baselines.random_doorway:build_random_doorway",
+        summary="spins, then drives through a uniformly chosen visible doorway",
+    ),
     "spin-and-go": PolicySpec(
         "optisight.agent.baselines.spin_and_go:build_spin_and_go",
         summary="naive upstream baseline: turn until a door is detected, drive at it",

@@ -18,7 +18,7 @@ from optisight.scenarios.suites import get_scenario
 
 
 def test_baselines_are_registered():
-    assert {"oracle-path", "spin-and-go", "vlm-every-step"} <= set(policy_names())
+    assert {"oracle-path", "random-doorway", "spin-and-go", "vlm-every-step"} <= set(policy_names())
 
 
 @pytest.mark.parametrize("sid", ["smoke-single-obstacle-v1", "smoke-turn-around-v1"])
@@ -120,3 +120,20 @@ def test_vlm_every_step_with_a_vlm_server_counts_every_request(tmp_path):
     assert m.vlm_requests == m.reasoner_requests == m.total_steps == 6 == _ChatHandler.requests
     steps = [e for e in read_trace(tmp_path / "trace.jsonl") if e["type"] == "step"]
     assert all(s["action"]["kind"] == "turn_left" for s in steps)
+
+
+def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp_path):
+    sc = get_scenario("smoke-single-obstacle-v1")
+    cfg = RunConfig(agent="random-doorway", agent_config=AgentConfig(max_actions=80))
+    runs = []
+    for k in range(2):
+        rec = run_episode(sc, 0, cfg, tmp_path / str(k))
+        assert rec.error is None and rec.metrics is not None
+        events = read_trace(tmp_path / str(k) / "trace.jsonl")
+        doors = [e for e in events if e["type"] == "door_target" and "choice" in e]
+        assert doors, "no doorway was chosen after the spin"
+        assert 0 <= doors[0]["choice"] < doors[0]["of"]
+        runs.append((doors[0]["center_xy"], rec.metrics.total_steps, rec.metrics.outcome))
+    centre, _, _ = sc.scene(0).exit_threshold()
+    assert math.dist(runs[0][0], centre) < 0.3  # the only doorway of the scene, from depth
+    assert runs[0] == runs[1]  # seeded from the first frame: the same run twice

@@ -64,7 +64,13 @@ def test_unknown_policy_lists_the_valid_names() -> None:
     message = str(err.value)
     assert "'optisite'" in message
     assert all(name in message for name in policy_names())
-    assert policy_names() == ["optisight", "oracle-path", "spin-and-go", "vlm-every-step"]
+    assert policy_names() == [
+        "optisight",
+        "oracle-path",
+        "random-doorway",
+        "spin-and-go",
+        "vlm-every-step",
+    ]
 
 
 def test_only_oracle_path_is_privileged() -> None:
