@@ -52,10 +52,14 @@ class RunConfig:
     video: bool = False
 
     def resolved(self) -> RunConfig:
-        """The config with derived settings filled in (segmentation only for the oracle)."""
+        """The config with derived settings filled in (ground truth, i.e. segmentation and the
+        true pose, only for an oracle grounder or a privileged agent)."""
+        from optisight.agent.registry import POLICIES
         from optisight.perception.base import backend_is_oracle
 
         needs_gt = backend_is_oracle(self.grounder) or backend_is_oracle(self.fallback_grounder)
+        spec = POLICIES.get(self.agent)
+        needs_gt = needs_gt or (spec is not None and spec.privileged)
         if self.sim_config.render_segmentation != needs_gt:
             return replace(self, sim_config=replace(self.sim_config, render_segmentation=needs_gt))
         return self

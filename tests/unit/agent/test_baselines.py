@@ -137,3 +137,17 @@ def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp
     centre, _, _ = sc.scene(0).exit_threshold()
     assert math.dist(runs[0][0], centre) < 0.3  # the only doorway of the scene, from depth
     assert runs[0] == runs[1]  # seeded from the first frame: the same run twice
+
+
+def test_oracle_path_follows_the_true_pose_under_realistic_sensing(tmp_path):
+    from dataclasses import replace
+
+    from optisight.evaluation.config import EVAL_SIM_CONFIG
+
+    sim = replace(EVAL_SIM_CONFIG, sensors="realistic")
+    cfg = RunConfig(agent="oracle-path", sim_config=sim)
+    assert cfg.resolved().sim_config.render_segmentation  # the true pose comes with the truth
+    rec = run_episode(get_scenario("house-smoke-semantic-disambiguation-v1"), 0, cfg, tmp_path)
+    m = rec.metrics
+    assert rec.error is None and m is not None
+    assert m.success and m.outcome == "success"  # odometry drift does not mislead it

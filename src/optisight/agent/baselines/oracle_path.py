@@ -24,7 +24,7 @@ from optisight.planning import (
     ProportionalController,
     WaypointFollower,
 )
-from optisight.types import Action, Observation, StepResult
+from optisight.types import Action, Observation, Pose, StepResult
 
 ORACLE_GOAL_EXTENSION_M = 0.3
 """The oracle path's last point is pushed this far deeper into the success region."""
@@ -43,6 +43,15 @@ jamb that the shortest path turns around)."""
 
 ORACLE_BACKOFF_M = 0.1
 """After a collision ``oracle-path`` backs off this far before replanning."""
+
+
+def true_pose(observation: Observation) -> Pose:
+    """The robot's true pose where the simulator attached it (privileged: under realistic
+    sensing ``Observation.pose`` is the odometry estimate), else ``Observation.pose``."""
+    truth = observation.ground_truth
+    if truth is not None and truth.true_pose is not None:
+        return truth.true_pose
+    return observation.pose
 
 
 class OraclePathPolicy:
@@ -93,7 +102,7 @@ class OraclePathPolicy:
     def _plan(self, observation: Observation, reason: str) -> None:
         path = np.zeros((0, 2))
         for planner in [*(lazy.get() for lazy in self._planning), self._oracle]:
-            path = np.asarray(planner.shortest_path(observation.pose.xy), dtype=float)
+            path = np.asarray(planner.shortest_path(true_pose(observation).xy), dtype=float)
             if len(path):
                 break
         if len(path) >= 2:
@@ -105,7 +114,9 @@ class OraclePathPolicy:
                     path = np.vstack([path, deeper])
         waypoints = path[1:] if len(path) >= 2 else path
         self._follower = (
-            WaypointFollower(waypoints, observation.pose.xy, self._follow_cfg, self._controller)
+            WaypointFollower(
+                waypoints, true_pose(observation).xy, self._follow_cfg, self._controller
+            )
             if len(waypoints)
             else None
         )
@@ -122,7 +133,7 @@ class OraclePathPolicy:
 
     def act(self, observation: Observation, last: StepResult | None) -> Decision:
         """Stop inside the success region, else steer toward the next waypoint."""
-        pose = observation.pose
+        pose = true_pose(observation)
         nav, done = State.NAVIGATE, State.DONE
         if self._oracle.is_success(pose.xy):
             reason = "inside the success region (oracle)"
