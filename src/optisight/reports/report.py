@@ -117,6 +117,7 @@ def write_report(
 
     md = [_header(info, records, summary, prov), "## By category and overall", "", cats.caption, "",
           to_markdown(cats), "## By scenario", "", scen.caption, "", to_markdown(scen)]
+    md += _failure_section(out, records)
     comp = None
     if compare_paper:
         from optisight.reports.paper import compare_table
@@ -158,6 +159,17 @@ _PAPER_NOTE = (
     "model latency and fixed pauses, and its step and VLM-request counts were computed "
     "differently, so read the comparison as indicative only."
 )
+
+
+def _failure_section(out: Path, records: list[EpisodeRecord]) -> list[str]:
+    """The failure-cause table (empty when every episode succeeded)."""
+    from optisight.reports.failures import diagnose_run, failure_table
+
+    causes = diagnose_run(out, records)
+    if all(c.cause is None for c in causes):
+        return []
+    table = failure_table(records, causes)
+    return ["## Failure causes by category", "", table.caption, "", to_markdown(table)]
 
 
 def _write(path: Path, text: str) -> Path:
