@@ -15,6 +15,21 @@ from optisight.reasoning.async_reasoner import Ticket
 from optisight.types import Action, Pose
 
 
+@dataclass(frozen=True)
+class DeadEnd:
+    """A doorway that leads into a dead end.
+
+    Attributes:
+        center_xy: Its threshold centre (world, metres).
+        normal_xy: The normal it was approached along (pointing away from the start room).
+        reason: Why it is a dead end.
+    """
+
+    center_xy: np.ndarray
+    normal_xy: np.ndarray
+    reason: str
+
+
 @dataclass
 class Belief:
     """Mutable episode memory of the FSM.
@@ -49,6 +64,9 @@ class Belief:
         plan_checkable: The active plan passed the clearance check on the map it was made on,
             so it is revalidated when the map changes.
         plan_map_version: The map version the plan was last revalidated on.
+        dead_ends: Doorways found to lead into a dead end, with the reason.
+        looked_around_at: The door target the agent looked around beyond (before claiming
+            success), or ``None``.
     """
 
     state: State = State.SEARCH
@@ -78,6 +96,15 @@ class Belief:
     last_reasoning: str | None = None
     plan_checkable: bool = False
     plan_map_version: int | None = None
+    dead_ends: list[DeadEnd] = field(default_factory=list)
+    looked_around_at: DoorTarget | None = None
+
+    def dead_end_near(self, xy: np.ndarray, radius_m: float) -> DeadEnd | None:
+        """The remembered dead end whose threshold centre lies within ``radius_m`` of ``xy``."""
+        for d in self.dead_ends:
+            if float(np.linalg.norm(np.asarray(xy, dtype=float) - d.center_xy)) < radius_m:
+                return d
+        return None
 
     def visit(self, pose: Pose, cell_m: float = 0.5) -> None:
         """Count a visit of the pose's cell (``cell_m`` metres square)."""

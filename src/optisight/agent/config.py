@@ -100,6 +100,16 @@ class AgentConfig:
         success_buffer_m: ... plus this buffer, so a few centimetres of localization error do
             not turn a believed success into a stop just short of the line.
 
+        dead_end_check: Before claiming success, check that the space beyond the threshold is
+            not a dead end (an enclosed region on the agent's map, see
+            :mod:`optisight.mapping.enclosure`) ...
+        dead_end_ahead_m: ... when less free map than this lies ahead along the door normal
+            (open space ahead needs no check), metres ...
+        dead_end_look_turn_deg: ... after looking around in turns of this, degrees ...
+        dead_end_look_turns: ... this many (a full turn by default).
+        dead_end_radius_m: A door target whose centre lies this close to a remembered dead
+            end's threshold is that dead end (it is rejected, from either side), metres.
+
         recover_backoff_m: How far Recover backs off after a collision ...
         max_backoff_multiple: ... times the number of recoveries, up to this multiple.
         collision_mark_radius_m: Radius of the obstacle marked at a collision point.
@@ -173,6 +183,12 @@ class AgentConfig:
     goal_offset_m: float = 0.5
     success_margin_m: float = 0.5
     success_buffer_m: float = 0.15
+    # Dead ends
+    dead_end_check: bool = True
+    dead_end_ahead_m: float = 2.0
+    dead_end_look_turn_deg: float = 30.0
+    dead_end_look_turns: int = 12
+    dead_end_radius_m: float = 0.5
     # Recover
     recover_backoff_m: float = 0.25
     max_backoff_multiple: int = 3

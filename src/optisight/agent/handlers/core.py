@@ -182,6 +182,13 @@ class AgentCore:
         margin = cfg.success_margin_m + cfg.success_buffer_m
         return signed_distance_past(door, obs.pose.xy) >= margin
 
+    def claim(self, state: State, obs: Observation) -> Decision:
+        """Past the target's threshold: claim success, unless the space beyond is a dead end
+        (see :func:`optisight.agent.handlers.dead_end.check_beyond`)."""
+        from optisight.agent.handlers.dead_end import check_beyond
+
+        return check_beyond(self, state, obs) or self.finish(state)
+
     def finish(self, state: State) -> Decision:
         """Stop, claiming success."""
         return self.act(

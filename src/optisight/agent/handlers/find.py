@@ -43,9 +43,16 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
     )
     if enough or (b.find_pass >= cfg.find_passes and b.find_targets):
         door = fuse_door_targets(b.find_targets, core.fusion)
-        b.door = door
-        core.emit({"type": "door_target", "passes": len(b.find_targets), **door_dict(door)})
+        passes = len(b.find_targets)
         b.reset_find()
+        known = b.dead_end_near(door.center_xy, cfg.dead_end_radius_m)
+        if known is not None:
+            core.emit({"type": "dead_end_rejected", "reason": known.reason, **door_dict(door)})
+            b.find_failures += 1
+            b.find_fail_xy = obs.pose.xy
+            return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
+        b.door = door
+        core.emit({"type": "door_target", "passes": passes, **door_dict(door)})
         b.turned_deg, b.find_failures = 0.0, 0
         return core.goto(F, State.SCAN, "target localized in 3D")
     if b.find_pass >= cfg.find_passes:

@@ -22,7 +22,7 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
     if door is None or core.follower is None:
         return core.goto(N, State.SEARCH, "no target or plan")
     if core.believes_past(door, obs):
-        return core.finish(N)
+        return core.claim(N, obs)
     if b.steps_since_scan >= cfg.rescan_every_steps:
         return core.goto(N, State.SCAN, f"periodic re-scan after {b.steps_since_scan} steps")
     core.follower.advance(obs.pose)

@@ -29,7 +29,7 @@ def handle_scan(core: AgentCore, obs: Observation) -> Decision:
     if door is None:
         return core.goto(C, State.SEARCH, "no target to plan for")
     if core.believes_past(door, obs):
-        return core.finish(C)
+        return core.claim(C, obs)
     try:
         plan = plan_route(core, door, obs)
     except PlanningError as exc:

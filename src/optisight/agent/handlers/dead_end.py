@@ -1,0 +1,66 @@
+"""Dead ends: before claiming success, make sure the space beyond the threshold leads on.
+
+An open closet, an ensuite bathroom or a balcony is a doorway too; driving through it and
+stopping 0.5 m past its threshold is a false success claim. When the agent believes it is past
+the target's threshold and its map shows less than ``dead_end_ahead_m`` of free space ahead
+along the door normal, it looks around once (``dead_end_look_turns`` turns) and then asks its
+own map whether the region it stands in beyond the threshold is enclosed
+(:func:`optisight.mapping.enclosure.region_beyond`). An enclosed region is a dead end: the
+doorway is remembered with the reason, the target is dropped and Search starts again; Find
+rejects any later target at a remembered dead end, seen from either side.
+"""
+
+from __future__ import annotations
+
+import math
+
+from optisight.agent.base import Decision, State
+from optisight.agent.belief import DeadEnd
+from optisight.agent.handlers.core import AgentCore
+from optisight.mapping.enclosure import region_beyond
+from optisight.types import Action, Observation
+
+
+def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | None:
+    """A look-around or a dead-end decision, or ``None`` when success may be claimed."""
+    b, cfg = core.belief, core.config
+    door = b.door
+    if not cfg.dead_end_check or door is None:
+        return None
+    if b.looked_around_at is not door:
+        heading = float(math.atan2(door.normal_xy[1], door.normal_xy[0]))
+        ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)
+        if ahead >= cfg.dead_end_ahead_m:
+            return None  # open space ahead: nothing to check
+        b.looked_around_at = door
+        turn = Action.turn(cfg.dead_end_look_turn_deg)
+        b.pending.extend(
+            (turn, "look around beyond the threshold") for _ in range(cfg.dead_end_look_turns - 1)
+        )
+        why = f"past the threshold with {ahead:.2f} m free ahead: look around before claiming"
+        return core.act(state, state, turn, why)
+    region = region_beyond(core.map, obs.pose.xy, door.center_xy, door.normal_xy)
+    core.emit(
+        {
+            "type": "dead_end_check",
+            "step": obs.step,
+            "enclosed": region.enclosed,
+            "area_m2": round(region.area_m2, 3),
+            "frontier_cells": region.frontier_cells,
+        }
+    )
+    if not region.enclosed:
+        return None
+    reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
+    b.dead_ends.append(DeadEnd(door.center_xy.copy(), door.normal_xy.copy(), reason))
+    core.emit(
+        {
+            "type": "dead_end",
+            "step": obs.step,
+            "center_xy": [float(v) for v in door.center_xy],
+            "reason": reason,
+        }
+    )
+    b.door, b.plan, core.follower = None, None, None
+    b.turned_deg, b.ask_on_arrival = 0.0, True
+    return core.goto(state, State.SEARCH, f"dead end: {reason}; look for another doorway")

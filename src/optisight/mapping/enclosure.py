@@ -1,0 +1,67 @@
+"""Is the space beyond a doorway a dead end? A flood fill over the agent's own map.
+
+The space the robot reached through a doorway is *enclosed* when the connected region of cells
+the robot can occupy, on the far side of the doorway's threshold line, is bounded by observed
+obstacles: it reaches neither the edge of the map window nor any cell with unknown neighbours
+(a frontier between known-free and unknown space). Unknown space counts as passable, so a
+region that was not fully seen is never called enclosed; an exit into a hallway (which leads
+on) stays open, an open closet or a bathroom whose walls were all seen is enclosed.
+
+Cells count as blocked for the robot when an occupied cell lies within the robot radius
+(``clearance < robot_radius_m``): a gap narrower than the robot does not connect two spaces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from optisight.mapping.obstacle_map import ObstacleMap
+
+
+@dataclass(frozen=True)
+class Enclosure:
+    """The region beyond a threshold that the robot stands in.
+
+    Attributes:
+        enclosed: Bounded by observed obstacles on every side (a dead end).
+        area_m2: Area of the region, square metres (unknown cells included).
+        frontier_cells: Cells of the region next to unknown space (0 when enclosed).
+        touches_window: The region reaches the edge of the map window.
+    """
+
+    enclosed: bool
+    area_m2: float
+    frontier_cells: int
+    touches_window: bool
+
+
+def region_beyond(
+    obstacle_map: ObstacleMap, robot_xy: np.ndarray, center_xy: np.ndarray, normal_xy: np.ndarray
+) -> Enclosure:
+    """The enclosure of the region containing ``robot_xy`` beyond the line through
+    ``center_xy`` with outward unit normal ``normal_xy`` (world metres).
+
+    Returns:
+        The region; ``enclosed`` is False when the robot is not beyond the line or stands in
+        a blocked cell.
+    """
+    m = obstacle_map
+    ny, nx = m.shape
+    cols, rows = np.meshgrid(np.arange(nx), np.arange(ny))
+    centres = m.cell_to_world(np.stack([cols.ravel(), rows.ravel()], axis=1)).reshape(ny, nx, 2)
+    beyond = (centres - np.asarray(center_xy, dtype=float)) @ np.asarray(normal_xy, dtype=float)
+    passable = (m.clearance_m("any") >= m.config.robot_radius_m) & (beyond > 0)
+    cell = m.world_to_cell(np.asarray(robot_xy, dtype=float)[None])[0]
+    col, row = int(cell[0]), int(cell[1])
+    if not (0 <= row < ny and 0 <= col < nx) or not passable[row, col]:
+        return Enclosure(False, 0.0, 0, False)
+    labels, _ = ndimage.label(passable)
+    region = labels == labels[row, col]
+    edge = bool(region[0].any() or region[-1].any() or region[:, 0].any() or region[:, -1].any())
+    near_unknown = ndimage.binary_dilation(m.unknown, structure=np.ones((3, 3), dtype=bool))
+    frontier = int(np.count_nonzero(region & near_unknown))
+    area = float(np.count_nonzero(region)) * m.resolution_m**2
+    return Enclosure(not edge and frontier == 0, area, frontier, edge)
