@@ -3,9 +3,10 @@
 The space the robot reached through a doorway is *enclosed* when the connected region of cells
 the robot can occupy, on the far side of the doorway's threshold line, is bounded by observed
 obstacles: it reaches neither the edge of the map window nor any cell with unknown neighbours
-(a frontier between known-free and unknown space). Unknown space counts as passable, so a
-region that was not fully seen is never called enclosed; an exit into a hallway (which leads
-on) stays open, an open closet or a bathroom whose walls were all seen is enclosed.
+(a frontier between known-free and unknown space) beyond the line. Unknown space counts as
+passable, so a region that was not fully seen is never called enclosed; an exit into a
+hallway (which leads on) stays open, an open closet or a bathroom whose walls were all seen is
+enclosed.
 
 Cells count as blocked for the robot when an occupied cell lies within the robot radius
 (``clearance < robot_radius_m``): a gap narrower than the robot does not connect two spaces.
@@ -61,7 +62,9 @@ def region_beyond(
     labels, _ = ndimage.label(passable)
     region = labels == labels[row, col]
     edge = bool(region[0].any() or region[-1].any() or region[:, 0].any() or region[:, -1].any())
-    near_unknown = ndimage.binary_dilation(m.unknown, structure=np.ones((3, 3), dtype=bool))
+    # Unknown space on the room side of the line is the room, not a way onwards.
+    unknown_beyond = m.unknown & (beyond > 0)
+    near_unknown = ndimage.binary_dilation(unknown_beyond, structure=np.ones((3, 3), dtype=bool))
     frontier = int(np.count_nonzero(region & near_unknown))
     area = float(np.count_nonzero(region)) * m.resolution_m**2
     return Enclosure(not edge and frontier == 0, area, frontier, edge)

@@ -1,0 +1,67 @@
+"""Dead ends: the enclosure test on the agent's map, and the FSM on a home with a closet."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from optisight.evaluation.config import EVAL_SIM_CONFIG, RunConfig
+from optisight.evaluation.runner import run_episode
+from optisight.evaluation.trace import read_trace
+from optisight.mapping import ObstacleMap
+from optisight.mapping.enclosure import region_beyond
+from optisight.scenarios.suites import get_scenario
+
+DOOR_XY = np.array([0.0, 0.0])
+NORMAL = np.array([1.0, 0.0])  # the far side is x > 0
+
+
+def _walls(m: ObstacleMap, segments: list[tuple[tuple[float, float], tuple[float, float]]]) -> None:
+    for (x0, y0), (x1, y1) in segments:
+        n = int(math.hypot(x1 - x0, y1 - y0) / 0.02) + 1
+        for t in np.linspace(0.0, 1.0, n):
+            m.mark_obstacle((x0 + t * (x1 - x0), y0 + t * (y1 - y0)), 0.03, wall=True)
+
+
+def _closet(depth_m: float, open_back: bool) -> ObstacleMap:
+    """A 1.4 m wide space beyond the line x = 0 (its front wall on the line has the doorway),
+    seen free inside."""
+    m = ObstacleMap(center_xy=(0.0, 0.0))
+    for x in np.arange(0.0, depth_m, 0.025):
+        for y in np.arange(-0.675, 0.68, 0.025):
+            m.mark_free((x, y), 0.03)
+    segs = [((0.0, -0.7), (depth_m, -0.7)), ((0.0, 0.7), (depth_m, 0.7))]
+    segs += [((0.0, -0.7), (0.0, -0.45)), ((0.0, 0.45), (0.0, 0.7))]  # jambs of a 0.9 m door
+    if not open_back:
+        segs.append(((depth_m, -0.7), (depth_m, 0.7)))
+    _walls(m, segs)
+    return m
+
+
+def test_a_seen_closet_is_enclosed_and_an_open_back_is_not():
+    closed = region_beyond(_closet(1.0, open_back=False), np.array([0.5, 0.0]), DOOR_XY, NORMAL)
+    assert closed.enclosed and closed.frontier_cells == 0
+    assert 0.5 < closed.area_m2 < 1.4  # the inner space less the robot radius at the walls
+    opened = region_beyond(_closet(1.0, open_back=True), np.array([0.5, 0.0]), DOOR_XY, NORMAL)
+    assert not opened.enclosed and opened.frontier_cells > 0
+
+
+def test_the_room_side_of_the_line_is_never_enclosed():
+    m = _closet(1.0, open_back=False)
+    assert not region_beyond(m, np.array([-0.5, 0.0]), DOOR_XY, NORMAL).enclosed
+
+
+@pytest.mark.parametrize("seed", [1])
+def test_the_agent_recognises_the_closet_and_leaves_through_the_exit(tmp_path, seed):
+    sc = get_scenario("house-smoke-single-obstacle-v1")
+    cfg = RunConfig(sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"))
+    rec = run_episode(sc, seed, cfg, tmp_path)
+    events = read_trace(tmp_path / "trace.jsonl")
+    dead = [e for e in events if e["type"] == "dead_end"]
+    assert dead, "the closet was not recognised"
+    centre, _, width_m = sc.scene(seed).exit_threshold()
+    assert all(math.dist(e["center_xy"], centre) > width_m for e in dead)  # not the exit
+    assert rec.metrics is not None and rec.metrics.outcome != "false_claim"
