@@ -43,6 +43,7 @@ class Belief:
         turned_deg: Rotation accumulated in Search since the target was last seen, degrees.
         sweep_turns_left: Rotations left in the current Search sweep.
         explore_legs: Exploration legs done.
+        explore_steps: Control steps of the current frontier leg.
         find_targets: Door targets gathered by the current Find passes.
         find_pass: The current Find pass index.
         find_failures: Find visits in a row that ended without a target.
@@ -65,6 +66,8 @@ class Belief:
             so it is revalidated when the map changes.
         plan_map_version: The map version the plan was last revalidated on.
         dead_ends: Doorways found to lead into a dead end, with the reason.
+        candidates: Every doorway localized so far (world frame, merged by position), kept
+            across views.
         looked_around_at: The door target the agent looked around beyond (before claiming
             success), or ``None``.
     """
@@ -77,6 +80,7 @@ class Belief:
     turned_deg: float = 0.0
     sweep_turns_left: int = 0
     explore_legs: int = 0
+    explore_steps: int = 0
     find_targets: list[DoorTarget] = field(default_factory=list)
     find_pass: int = 0
     find_failures: int = 0
@@ -97,7 +101,15 @@ class Belief:
     plan_checkable: bool = False
     plan_map_version: int | None = None
     dead_ends: list[DeadEnd] = field(default_factory=list)
+    candidates: list[DoorTarget] = field(default_factory=list)
     looked_around_at: DoorTarget | None = None
+
+    def remember_candidate(self, door: DoorTarget, radius_m: float) -> None:
+        """Keep ``door`` among the candidates unless one lies within ``radius_m`` of it."""
+        for c in self.candidates:
+            if float(np.linalg.norm(c.center_xy - door.center_xy)) < radius_m:
+                return
+        self.candidates.append(door)
 
     def dead_end_near(self, xy: np.ndarray, radius_m: float) -> DeadEnd | None:
         """The remembered dead end whose threshold centre lies within ``radius_m`` of ``xy``."""

@@ -62,6 +62,15 @@ class AgentConfig:
             distance), metres.
         explore_visit_penalty_m: Score penalty per visit of that cell, metres of free space.
         explore_stop_short_m: An exploration leg stops this short of the free distance, metres.
+        explore_frontiers: Explore toward frontiers of the agent's map (see
+            :mod:`optisight.agent.handlers.explore`); the heading legs remain the fallback.
+            Off by default: it changes the paper24 records of the five episodes that explore
+            (one of them becomes a false claim), see docs/results.md.
+        frontier_size_cap_m: Frontier extent counted at most, metres.
+        frontier_min_distance_m: Frontiers closer than this are ignored (the robot stands on
+            them), metres.
+        frontier_tries: Best-scored frontiers tried with the planner per leg.
+        frontier_leg_steps: Control steps of one frontier leg at most.
 
         find_passes: Grounder passes in Find (paper: up to three), each from a new view.
         find_pan_deg: Pan between Find passes (alternating sides).
@@ -157,6 +166,11 @@ class AgentConfig:
     explore_probe_m: float = 1.5
     explore_visit_penalty_m: float = 0.5
     explore_stop_short_m: float = 0.6
+    explore_frontiers: bool = False
+    frontier_size_cap_m: float = 2.0
+    frontier_min_distance_m: float = 0.5
+    frontier_tries: int = 3
+    frontier_leg_steps: int = 30
     # Find
     find_passes: int = 3
     find_pan_deg: float = 3.0

@@ -65,3 +65,18 @@ def test_the_agent_recognises_the_closet_and_leaves_through_the_exit(tmp_path, s
     centre, _, width_m = sc.scene(seed).exit_threshold()
     assert all(math.dist(e["center_xy"], centre) > width_m for e in dead)  # not the exit
     assert rec.metrics is not None and rec.metrics.outcome != "false_claim"
+
+
+def test_frontiers_lie_where_free_space_meets_unknown_space():
+    from optisight.mapping.frontiers import find_frontiers
+
+    closed = _closet(1.0, open_back=False)
+    robot = np.array([0.5, 0.0])
+    only = find_frontiers(closed, robot, 0.0)  # the unseen room behind the doorway
+    assert len(only) == 1 and abs(only[0].goal_xy[0]) < 0.1
+    assert abs(only[0].bearing_rad) > math.radians(150)  # behind the robot
+    opened = find_frontiers(_closet(1.0, open_back=True), robot, 0.0)
+    assert opened, "the open back of the space is a frontier"
+    best = max(opened, key=lambda f: f.goal_xy[0])
+    assert best.goal_xy[0] > 0.8  # at the open back (x = 1 m), straight ahead
+    assert abs(best.bearing_rad) < math.radians(30)

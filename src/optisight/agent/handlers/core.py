@@ -59,6 +59,7 @@ class AgentCore:
         self.belief = Belief()
         self.map = ObstacleMap(config.map)
         self.follower: WaypointFollower | None = None
+        self.explore_follower: WaypointFollower | None = None
         self.instruction = config.goal
         self.last_detections: list[Detection] = []
         self.last_detections_step = -1
@@ -70,6 +71,7 @@ class AgentCore:
         self.belief = Belief()
         self.map = ObstacleMap(self.config.map)
         self.follower = None
+        self.explore_follower = None
 
     # ---- decisions --------------------------------------------------------------------------
 

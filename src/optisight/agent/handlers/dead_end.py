@@ -3,7 +3,9 @@
 An open closet, an ensuite bathroom or a balcony is a doorway too; driving through it and
 stopping 0.5 m past its threshold is a false success claim. When the agent believes it is past
 the target's threshold and its map shows less than ``dead_end_ahead_m`` of free space ahead
-along the door normal, it looks around once (``dead_end_look_turns`` turns) and then asks its
+along the door normal, and it has localized at least two distinct doorways (a dead end is
+only rejected in favour of another candidate; a single opening is the best there is), it
+looks around once (``dead_end_look_turns`` turns) and then asks its
 own map whether the region it stands in beyond the threshold is enclosed
 (:func:`optisight.mapping.enclosure.region_beyond`). An enclosed region is a dead end: the
 doorway is remembered with the reason, the target is dropped and Search starts again; Find
@@ -25,8 +27,8 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
     """A look-around or a dead-end decision, or ``None`` when success may be claimed."""
     b, cfg = core.belief, core.config
     door = b.door
-    if not cfg.dead_end_check or door is None:
-        return None
+    if not cfg.dead_end_check or door is None or len(b.candidates) < 2:
+        return None  # with a single doorway in sight, an enclosed space is no evidence
     if b.looked_around_at is not door:
         heading = float(math.atan2(door.normal_xy[1], door.normal_xy[0]))
         ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)

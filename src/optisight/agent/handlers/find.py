@@ -52,6 +52,7 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
             b.find_fail_xy = obs.pose.xy
             return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
         b.door = door
+        b.remember_candidate(door, cfg.dead_end_radius_m)
         core.emit({"type": "door_target", "passes": passes, **door_dict(door)})
         b.turned_deg, b.find_failures = 0.0, 0
         return core.goto(F, State.SCAN, "target localized in 3D")

@@ -34,7 +34,7 @@ def enter_recover(
     if b.recoveries > cfg.max_recoveries:
         why = f"giving up after {b.recoveries - 1} recoveries"
         return core.act(state, State.DONE, Action.stop(), why, done=True)
-    b.plan, core.follower = None, None
+    b.plan, core.follower, core.explore_follower = None, None, None
     if collision:
         backoff = cfg.recover_backoff_m * min(cfg.max_backoff_multiple, b.recoveries)
         return core.act(state, R, Action.backward(backoff), f"{reason}: back off")

@@ -9,8 +9,10 @@ import numpy as np
 
 from optisight.agent.base import Decision, State
 from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.explore import start_frontier_leg, step_frontier_leg
 from optisight.geometry.camera import wrap_angle
 from optisight.perception.base import DOOR_PROMPTS
+from optisight.perception.localization import localize_door
 from optisight.reasoning.schema import NextAction, Reply
 from optisight.types import Action, ActionKind, Observation
 
@@ -23,12 +25,16 @@ def handle_search(core: AgentCore, obs: Observation) -> Decision:
     if core.is_tilted_from(obs, 0.0) and b.reasoner_ticket is None:
         return core.act(S, S, Action.tilt(0.0), "level the camera to search")
     if b.reasoner_ticket is None and not at_decision_point(core, obs):
+        leg = step_frontier_leg(core, obs)
+        if leg is not None:
+            return leg
         if b.sweep_turns_left > 0:
             return sweep_turn(core)
         if b.turned_deg >= cfg.explore_after_deg:
             return explore(core, obs)
         b.sweep_turns_left = cfg.search_turns_per_sweep
         return sweep_turn(core)
+    core.explore_follower = None  # a decision point ends an exploration leg
     if b.reasoner_ticket is None:
         b.asked_views.append((obs.pose.x_m, obs.pose.y_m, obs.pose.yaw_rad))
     reply = core.ask(S, obs, turned_deg=round(b.turned_deg))
@@ -98,6 +104,10 @@ def explore(core: AgentCore, obs: Observation) -> Decision:
         return core.act(S, State.DONE, Action.stop(), reason, done=True)
     b.explore_legs += 1
     b.turned_deg = 0.0
+    if cfg.explore_frontiers and start_frontier_leg(core, obs):
+        leg = step_frontier_leg(core, obs)
+        if leg is not None:
+            return leg
     best, best_score, best_free = obs.pose.yaw_rad, -math.inf, 0.0
     spacing_deg = 360.0 / cfg.explore_headings
     for k in range(cfg.explore_headings):
@@ -150,8 +160,12 @@ def at_decision_point(core: AgentCore, obs: Observation) -> bool:
         if float(np.linalg.norm(obs.pose.xy - b.find_fail_xy)) < cfg.find_fail_radius_m:
             return False  # candidates here could not be confirmed twice: move on first
         b.find_failures = 0
-    dets = core.detect(obs, DOOR_PROMPTS)
-    return any(d.score >= cfg.search_candidate_score for d in dets)
+    dets = [d for d in core.detect(obs, DOOR_PROMPTS) if d.score >= cfg.search_candidate_score]
+    for det in dets:  # remembered across views, whatever the reasoner makes of them
+        target = localize_door(det, obs, core.localization)
+        if target is not None and not target.partial:
+            b.remember_candidate(target, cfg.dead_end_radius_m)
+    return bool(dets)
 
 
 def novel_view(core: AgentCore, obs: Observation, tol_deg: float) -> bool:

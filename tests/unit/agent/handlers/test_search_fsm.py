@@ -113,7 +113,7 @@ def test_search_levels_a_tilted_camera_before_asking(world, kit) -> None:
 
 def test_search_explores_toward_the_open_side_after_a_full_turn(world, kit) -> None:
     sim = world.sim(TURN, TURN_FACING_WALL)
-    rig = kit.rig(sim.observe())
+    rig = kit.rig(sim.observe())  # the heading legs (the default; the frontier fallback)
     decisions, _ = kit.run(rig, sim, sim.observe(), 45, until=lambda d: "explore" in d.reason)
     *sweep, explore = decisions
     assert sum(d.action.signed_turn_deg for d in sweep) == pytest.approx(360.0)
@@ -125,6 +125,23 @@ def test_search_explores_toward_the_open_side_after_a_full_turn(world, kit) -> N
     pending = list(rig.agent.belief.pending)
     assert 1 <= len(pending) <= 4 and all(a == Action.forward(0.25) for a, _ in pending)
     assert rig.agent.belief.turned_deg == 0.0
+
+
+def test_search_explores_toward_a_frontier_after_a_full_turn(world, kit) -> None:
+    sim = world.sim(TURN, TURN_FACING_WALL)
+    rig = kit.rig(sim.observe(), explore_frontiers=True)
+    decisions, _ = kit.run(rig, sim, sim.observe(), 45, until=lambda d: "explore" in d.reason)
+    *sweep, leg = decisions
+    assert sum(d.action.signed_turn_deg for d in sweep) == pytest.approx(360.0)
+    assert leg.state is State.SEARCH and "frontier" in leg.reason
+    (event,) = rig.of_type("explore")
+    assert event["mode"] == "frontier" and event["leg"] == 1 and event["frontiers"] >= 1
+    # The frontier chosen lies where the room opens: through the doorway (south).
+    obs = sim.observe()
+    goal = np.asarray(event["goal_xy"]) - obs.pose.xy
+    bearing = math.atan2(goal[1], goal[0])
+    assert abs(math.degrees(float(np.angle(np.exp(1j * (bearing - SOUTH)))))) < 45
+    assert rig.agent.core.explore_follower is not None  # the leg is driven step by step
 
 
 @pytest.mark.parametrize(("legs", "done"), [(0, True), (3, False)])
