@@ -135,9 +135,21 @@ def diagnose_run(run_dir: Path | str, records: Sequence[EpisodeRecord]) -> list[
     return out
 
 
-def failure_table(records: Sequence[EpisodeRecord], causes: Sequence[EpisodeCause]) -> Table:
-    """Causes x (categories, overall): failed episodes per cause, then dead-end entries."""
-    cats = sorted({r.category for r in records})
+def failure_table(
+    records: Sequence[EpisodeRecord],
+    causes: Sequence[EpisodeCause],
+    categories: Sequence[str] = (),
+) -> Table:
+    """Causes x (categories, overall): failed episodes per cause, then dead-end entries.
+
+    Args:
+        records: The episodes.
+        causes: Their diagnoses, in the same order.
+        categories: Column order (e.g. that of the category table); categories of the records
+            not listed follow, sorted.
+    """
+    seen = {r.category for r in records}
+    cats = [c for c in categories if c in seen] + sorted(seen - set(categories))
     columns = [*cats, "overall"]
 
     def count(cause: str, cat: str) -> Cell:

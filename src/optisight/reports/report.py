@@ -117,7 +117,7 @@ def write_report(
 
     md = [_header(info, records, summary, prov), "## By category and overall", "", cats.caption, "",
           to_markdown(cats), "## By scenario", "", scen.caption, "", to_markdown(scen)]
-    md += _failure_section(out, records)
+    md += _failure_section(out, records, list(summary.categories))
     comp = None
     if compare_paper:
         from optisight.reports.paper import compare_table
@@ -161,14 +161,14 @@ _PAPER_NOTE = (
 )
 
 
-def _failure_section(out: Path, records: list[EpisodeRecord]) -> list[str]:
+def _failure_section(out: Path, records: list[EpisodeRecord], categories: list[str]) -> list[str]:
     """The failure-cause table (empty when every episode succeeded)."""
     from optisight.reports.failures import diagnose_run, failure_table
 
     causes = diagnose_run(out, records)
     if all(c.cause is None for c in causes):
         return []
-    table = failure_table(records, causes)
+    table = failure_table(records, causes, categories)
     return ["## Failure causes by category", "", table.caption, "", to_markdown(table)]
 
 
