@@ -59,7 +59,8 @@ def test_a_config_mismatch_is_refused_with_the_differing_keys(tmp_path, record_f
         run_suite([SC], [0], other, tmp_path, workers=1, progress=False)
     msg = str(exc.value)
     assert "grounder: depth-geometry -> sim-semantic" in msg
-    assert "sim_config.render_segmentation: False -> True" in msg
+    # CFG's agent (oracle-path) is privileged: it renders the ground truth either way.
+    assert "render_segmentation" not in msg
     assert "--force-new" in msg and "--out" in msg
 
 
