@@ -62,6 +62,15 @@ class AgentConfig:
             distance), metres.
         explore_visit_penalty_m: Score penalty per visit of that cell, metres of free space.
         explore_stop_short_m: An exploration leg stops this short of the free distance, metres.
+        explore_frontiers: Explore toward frontiers of the agent's map (see
+            :mod:`optisight.agent.handlers.explore`); the heading legs remain the fallback.
+            Off by default: it changes the paper24 records of the five episodes that explore
+            (one of them becomes a false claim), see docs/results.md.
+        frontier_size_cap_m: Frontier extent counted at most, metres.
+        frontier_min_distance_m: Frontiers closer than this are ignored (the robot stands on
+            them), metres.
+        frontier_tries: Best-scored frontiers tried with the planner per leg.
+        frontier_leg_steps: Control steps of one frontier leg at most.
 
         find_passes: Grounder passes in Find (paper: up to three), each from a new view.
         find_pan_deg: Pan between Find passes (alternating sides).
@@ -99,6 +108,16 @@ class AgentConfig:
             threshold (the paper's 0.5 m, the same as the geometric success test) ...
         success_buffer_m: ... plus this buffer, so a few centimetres of localization error do
             not turn a believed success into a stop just short of the line.
+
+        dead_end_check: Before claiming success, check that the space beyond the threshold is
+            not a dead end (an enclosed region on the agent's map, see
+            :mod:`optisight.mapping.enclosure`) ...
+        dead_end_ahead_m: ... when less free map than this lies ahead along the door normal
+            (open space ahead needs no check), metres ...
+        dead_end_look_turn_deg: ... after looking around in turns of this, degrees ...
+        dead_end_look_turns: ... this many (a full turn by default).
+        dead_end_radius_m: A door target whose centre lies this close to a remembered dead
+            end's threshold is that dead end (it is rejected, from either side), metres.
 
         recover_backoff_m: How far Recover backs off after a collision ...
         max_backoff_multiple: ... times the number of recoveries, up to this multiple.
@@ -147,6 +166,11 @@ class AgentConfig:
     explore_probe_m: float = 1.5
     explore_visit_penalty_m: float = 0.5
     explore_stop_short_m: float = 0.6
+    explore_frontiers: bool = False
+    frontier_size_cap_m: float = 2.0
+    frontier_min_distance_m: float = 0.5
+    frontier_tries: int = 3
+    frontier_leg_steps: int = 30
     # Find
     find_passes: int = 3
     find_pan_deg: float = 3.0
@@ -173,6 +197,12 @@ class AgentConfig:
     goal_offset_m: float = 0.5
     success_margin_m: float = 0.5
     success_buffer_m: float = 0.15
+    # Dead ends
+    dead_end_check: bool = True
+    dead_end_ahead_m: float = 2.0
+    dead_end_look_turn_deg: float = 30.0
+    dead_end_look_turns: int = 12
+    dead_end_radius_m: float = 0.5
     # Recover
     recover_backoff_m: float = 0.25
     max_backoff_multiple: int = 3

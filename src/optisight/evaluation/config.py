@@ -52,14 +52,18 @@ class RunConfig:
     video: bool = False
 
     def resolved(self) -> RunConfig:
-        """The config with derived settings filled in (segmentation only for the oracles)."""
+        """The config with derived settings filled in: ground truth (segmentation and the true
+        pose) is rendered only for an oracle grounder or reasoner, or a privileged agent."""
+        from optisight.agent.registry import POLICIES
         from optisight.perception.base import backend_is_oracle
         from optisight.reasoning.base import reasoner_is_oracle
 
+        spec = POLICIES.get(self.agent)
         needs_gt = (
             backend_is_oracle(self.grounder)
             or backend_is_oracle(self.fallback_grounder)
             or reasoner_is_oracle(self.reasoner)
+            or (spec is not None and spec.privileged)
         )
         if self.sim_config.render_segmentation != needs_gt:
             return replace(self, sim_config=replace(self.sim_config, render_segmentation=needs_gt))

@@ -59,6 +59,7 @@ class AgentCore:
         self.belief = Belief()
         self.map = ObstacleMap(config.map)
         self.follower: WaypointFollower | None = None
+        self.explore_follower: WaypointFollower | None = None
         self.instruction = config.goal
         self.last_detections: list[Detection] = []
         self.last_detections_step = -1
@@ -70,6 +71,7 @@ class AgentCore:
         self.belief = Belief()
         self.map = ObstacleMap(self.config.map)
         self.follower = None
+        self.explore_follower = None
 
     # ---- decisions --------------------------------------------------------------------------
 
@@ -181,6 +183,13 @@ class AgentCore:
         cfg = self.config
         margin = cfg.success_margin_m + cfg.success_buffer_m
         return signed_distance_past(door, obs.pose.xy) >= margin
+
+    def claim(self, state: State, obs: Observation) -> Decision:
+        """Past the target's threshold: claim success, unless the space beyond is a dead end
+        (see :func:`optisight.agent.handlers.dead_end.check_beyond`)."""
+        from optisight.agent.handlers.dead_end import check_beyond
+
+        return check_beyond(self, state, obs) or self.finish(state)
 
     def finish(self, state: State) -> Decision:
         """Stop, claiming success."""
