@@ -72,14 +72,29 @@ def draw_episode(ax: Axes, events: Sequence[dict[str, Any]], radius_m: float = 0
     plans = [p for p in (_waypoints(e) for e in events if e.get("type") == "plan") if len(p)]
     for i, wp in enumerate(plans):
         last = i == len(plans) - 1
-        ax.plot(wp[:, 0], wp[:, 1], "--o", color="#e377c2", ms=3 if last else 2,
-                lw=1.2 if last else 0.6, alpha=1.0 if last else 0.35, zorder=8)
+        ax.plot(
+            wp[:, 0],
+            wp[:, 1],
+            "--o",
+            color="#e377c2",
+            ms=3 if last else 2,
+            lw=1.2 if last else 0.6,
+            alpha=1.0 if last else 0.35,
+            zorder=8,
+        )
     for e in (e for e in events if e.get("type") == "door_target"):
         for key, marker in (("center_xy", "*"), ("goal_xy", "P")):
             if e.get(key) is not None:
                 x, y = e[key][:2]
-                ax.plot(x, y, marker, color="#bcbd22", ms=12 if marker == "*" else 8,
-                        mec="#333333", zorder=11)
+                ax.plot(
+                    x,
+                    y,
+                    marker,
+                    color="#bcbd22",
+                    ms=12 if marker == "*" else 8,
+                    mec="#333333",
+                    zorder=11,
+                )
     start = next((e for e in events if e.get("type") == "episode_start"), None)
     if start is not None:
         draw_pose(ax, Pose(*map(float, start["start_pose"])), radius_m, label="start")
@@ -90,13 +105,24 @@ def draw_episode(ax: Axes, events: Sequence[dict[str, Any]], radius_m: float = 0
 
 def _legend(ax: Axes, events: Sequence[dict[str, Any]]) -> None:
     states = sorted({e.get("state", "") for e in events if e.get("type") == "step"})
-    handles = [Line2D([], [], color=STATE_COLORS[s], lw=2.2, label=s) for s in states
-               if s in STATE_COLORS]
+    handles = [
+        Line2D([], [], color=STATE_COLORS[s], lw=2.2, label=s) for s in states if s in STATE_COLORS
+    ]
     if any(e.get("type") == "plan" for e in events):
         handles.append(Line2D([], [], color="#e377c2", ls="--", marker="o", ms=3, label="plan"))
     if any(e.get("type") == "door_target" for e in events):
-        handles.append(Line2D([], [], color="#bcbd22", marker="*", ls="", ms=10,
-                              mec="#333333", label="door target"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="#bcbd22",
+                marker="*",
+                ls="",
+                ms=10,
+                mec="#333333",
+                label="door target",
+            )
+        )
     if any("pose_estimate" in e for e in events if e.get("type") == "step"):
         handles.append(Line2D([], [], color="#555555", ls="--", lw=1.2, label="odometry"))
     if any(e.get("collided") for e in events if e.get("type") == "step"):
@@ -130,9 +156,7 @@ def _figure(bounds: tuple[float, float, float, float]) -> tuple[Figure, Axes]:
     return fig, fig.add_subplot()
 
 
-def _draw_external(
-    scenario: Scenario, events: Sequence[dict[str, Any]]
-) -> tuple[Figure, Axes]:
+def _draw_external(scenario: Scenario, events: Sequence[dict[str, Any]]) -> tuple[Figure, Axes]:
     """Axes for a scene without a spec: the success region and the path's extent."""
     from optisight.reports.topdown import draw_region
 
@@ -184,10 +208,10 @@ def save_trajectory(
     m = record.metrics
     verdict = (
         f"{m.outcome}, {m.total_steps} steps, {m.total_distance_m:.2f} m, SPL {m.spl:.2f}"
-        if m else "error"
+        if m
+        else "error"
     )
-    ax.set_title(f"{record.scenario_id} seed {record.seed} [{record.agent}]: {verdict}",
-                 fontsize=8)
+    ax.set_title(f"{record.scenario_id} seed {record.seed} [{record.agent}]: {verdict}", fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
@@ -207,4 +231,3 @@ def episode_artefacts(
         return {}
     save_trajectory(Path(out_dir) / TRAJECTORY_PNG, record, events)
     return {"trajectory": TRAJECTORY_PNG}
-

@@ -44,8 +44,14 @@ def success_by_category(summary: EvaluationSummary, path: Path, dpi: int = 110) 
     x = np.arange(len(groups))
     ax.bar(x, means, color=colors, yerr=errs, capsize=4, ecolor="#555555")
     for xi, g, m in zip(x.tolist(), groups, means, strict=True):
-        ax.text(float(xi), min(m, 100.0) + 2.0, f"{m:.0f}%\n{g.mission_successes}/{g.n_scenarios}",
-                ha="center", va="bottom", fontsize=7)
+        ax.text(
+            float(xi),
+            min(m, 100.0) + 2.0,
+            f"{m:.0f}%\n{g.mission_successes}/{g.n_scenarios}",
+            ha="center",
+            va="bottom",
+            fontsize=7,
+        )
     ax.set_xticks(x, names, fontsize=7)
     ax.set_ylim(0, 120)
     ax.set_ylabel("success rate [%]")
@@ -73,8 +79,7 @@ def trajectory_grid(
         ax = fig.add_subplot(rows, cols, i + 1)
         runs = sorted(runs, key=lambda r: r.seed)
         try:
-            draw_scene(ax, get_scenario(sid).scene(runs[0].seed), None, labels=False,
-                       legend=False)
+            draw_scene(ax, get_scenario(sid).scene(runs[0].seed), None, labels=False, legend=False)
         except ConfigError:
             log.warning("scenario %s is not built in: drawing its trajectories only", sid)
             ax.set_aspect("equal")

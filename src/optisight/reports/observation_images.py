@@ -100,8 +100,9 @@ def save_semantic_png(
         handles.append(Patch(color=instance_color(i), label=name))
     if len(visible) > 30:
         handles.append(Patch(color="white", label=f"... {len(visible) - 30} more"))
-    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(frac, 0.5), fontsize=6,
-               frameon=False)
+    fig.legend(
+        handles=handles, loc="center left", bbox_to_anchor=(frac, 0.5), fontsize=6, frameon=False
+    )
     out = Path(path)
     fig.savefig(out, dpi=dpi)
     return out

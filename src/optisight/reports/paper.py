@@ -152,9 +152,7 @@ def _paper_cell(g: PaperGroup | None, key: str) -> Cell:
     return Cell(g.means[col].mean if col else None)
 
 
-def compare_table(
-    summary: EvaluationSummary, rows: tuple[RowSpec, ...] = PAPER_ROWS
-) -> Table:
+def compare_table(summary: EvaluationSummary, rows: tuple[RowSpec, ...] = PAPER_ROWS) -> Table:
     """Our categories (and overall) beside the paper's: cells read ``ours / paper``.
 
     Only the categories present in ``summary`` are shown; our cells carry the 95 % interval.

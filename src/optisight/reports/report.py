@@ -115,17 +115,36 @@ def write_report(
     scen, cats = scenario_table(summary), category_table(summary)
     written: dict[str, Path] = {}
 
-    md = [_header(info, records, summary, prov), "## By category and overall", "", cats.caption, "",
-          to_markdown(cats), "## By scenario", "", scen.caption, "", to_markdown(scen)]
+    md = [
+        _header(info, records, summary, prov),
+        "## By category and overall",
+        "",
+        cats.caption,
+        "",
+        to_markdown(cats),
+        "## By scenario",
+        "",
+        scen.caption,
+        "",
+        to_markdown(scen),
+    ]
     md += _failure_section(out, records, list(summary.categories))
     comp = None
     if compare_paper:
         from optisight.reports.paper import compare_table
 
         comp = compare_table(summary)
-        md += ["## Compared with the paper (by category and overall only)", "",
-               f"Configurations compared: {prov.line()}; paper: {PAPER_CONFIGURATION}.", "",
-               comp.caption, "", _PAPER_NOTE, "", to_markdown(comp)]
+        md += [
+            "## Compared with the paper (by category and overall only)",
+            "",
+            f"Configurations compared: {prov.line()}; paper: {PAPER_CONFIGURATION}.",
+            "",
+            comp.caption,
+            "",
+            _PAPER_NOTE,
+            "",
+            to_markdown(comp),
+        ]
     if figures:
         from optisight.reports.figures import write_figures
 
@@ -139,8 +158,10 @@ def write_report(
         out / "summary.json", json.dumps(summary_json, indent=2, sort_keys=True) + "\n"
     )
     if "latex" in fs:
-        parts = [to_latex(cats, label="tab:categories"),
-                 to_latex(scen, label="tab:scenarios", preamble=False)]
+        parts = [
+            to_latex(cats, label="tab:categories"),
+            to_latex(scen, label="tab:scenarios", preamble=False),
+        ]
         if comp is not None:
             parts.append(to_latex(comp, label="tab:paper", preamble=False))
         written["report.tex"] = _write(out / "report.tex", "\n".join(parts))

@@ -129,8 +129,7 @@ def scenario_table(summary: EvaluationSummary, rows: Sequence[RowSpec] = ROWS) -
     return Table(
         columns=labels,
         rows=[
-            Row(r.label, r.kind, [scenario_cell(s, r.key) for s in summary.scenarios])
-            for r in rows
+            Row(r.label, r.kind, [scenario_cell(s, r.key) for s in summary.scenarios]) for r in rows
         ],
         caption=(
             "Per-scenario results: means over the runs of each scenario "
@@ -280,9 +279,18 @@ def latex_escape(text: str) -> str:
     >>> latex_escape("a_b & 50%")
     'a\\\\_b \\\\& 50\\\\%'
     """
-    repl = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
-            "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
-            "^": r"\textasciicircum{}"}
+    repl = {
+        "\\": r"\textbackslash{}",
+        "&": r"\&",
+        "%": r"\%",
+        "$": r"\$",
+        "#": r"\#",
+        "_": r"\_",
+        "{": r"\{",
+        "}": r"\}",
+        "~": r"\textasciitilde{}",
+        "^": r"\textasciicircum{}",
+    }
     return "".join(repl.get(ch, ch) for ch in text)
 
 
@@ -317,10 +325,11 @@ def to_latex(
         if len(groups) > 1:
             caption += f" (part {gi + 1} of {len(groups)})"
         if legend:
-            caption += " " + "; ".join(
-                f"{latex_escape(lab)}: {latex_escape(text)}" for lab, text in legend
-            ) + "."
+            caption += (
+                " "
+                + "; ".join(f"{latex_escape(lab)}: {latex_escape(text)}" for lab, text in legend)
+                + "."
+            )
         suffix = f"-{gi + 1}" if len(groups) > 1 else ""
         out += [rf"\caption{{{caption}}}", rf"\label{{{label}{suffix}}}", r"\end{table*}", ""]
     return "\n".join(line for line in out if line != "") + "\n"
-

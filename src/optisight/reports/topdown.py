@@ -76,8 +76,11 @@ def draw_scene(
         if shape.kind == "object":
             continue
         color = {"wall": _WALL_COLOR, "glass": _GLASS_COLOR, "door_leaf": "#9467bd"}[shape.kind]
-        ax.add_patch(Polygon(shape.corners(), closed=True, facecolor=color, edgecolor=color,
-                             lw=0.5, zorder=3))
+        ax.add_patch(
+            Polygon(
+                shape.corners(), closed=True, facecolor=color, edgecolor=color, lw=0.5, zorder=3
+            )
+        )
     _draw_openings(ax, spec)
     _draw_objects(ax, spec, labels)
     centre, normal, _ = spec.exit_threshold()
@@ -119,9 +122,18 @@ def draw_region(ax: Axes, polygon_xy: Any, label: str = "success region") -> Non
         polygon_xy: ``(N, 2)`` vertices in metres.
         label: Legend label.
     """
-    ax.add_patch(Polygon(np.asarray(polygon_xy, dtype=float), closed=True,
-                         facecolor=_SUCCESS_COLOR, alpha=0.25, edgecolor=_SUCCESS_COLOR, lw=1.0,
-                         zorder=1, label=label))
+    ax.add_patch(
+        Polygon(
+            np.asarray(polygon_xy, dtype=float),
+            closed=True,
+            facecolor=_SUCCESS_COLOR,
+            alpha=0.25,
+            edgecolor=_SUCCESS_COLOR,
+            lw=1.0,
+            zorder=1,
+            label=label,
+        )
+    )
 
 
 def _used_kinds(spec: SceneSpec) -> set[str]:
@@ -146,8 +158,7 @@ def _draw_openings(ax: Axes, spec: SceneSpec) -> None:
             a = wall.point_at(o.center_m - o.width_m / 2.0)
             b = wall.point_at(o.center_m + o.width_m / 2.0)
             color = OPENING_COLORS["exit" if o.is_exit else o.kind]
-            ax.plot([a[0], b[0]], [a[1], b[1]], color=color, lw=4, solid_capstyle="butt",
-                    zorder=4)
+            ax.plot([a[0], b[0]], [a[1], b[1]], color=color, lw=4, solid_capstyle="butt", zorder=4)
             if o.kind == "doorway" and o.leaf != "none":
                 hinge, tip = door_leaf_segment(wall, o)
                 ang = np.linspace(0.0, math.radians(o.leaf_angle_deg), 16)
@@ -160,8 +171,14 @@ def _draw_openings(ax: Axes, spec: SceneSpec) -> None:
                 sweep = (end - start + math.pi) % (2 * math.pi) - math.pi
                 arc = np.linspace(start, start + sweep, len(ang))
                 r = o.width_m
-                ax.plot(hinge[0] + r * np.cos(arc), hinge[1] + r * np.sin(arc), ls=":",
-                        color="#9467bd", lw=0.8, zorder=4)
+                ax.plot(
+                    hinge[0] + r * np.cos(arc),
+                    hinge[1] + r * np.sin(arc),
+                    ls=":",
+                    color="#9467bd",
+                    lw=0.8,
+                    zorder=4,
+                )
     for d in spec.decor:
         wall = walls[d.wall]
         off = wall.left_normal * (wall.thickness_m / 2.0 + 0.03)
@@ -169,8 +186,14 @@ def _draw_openings(ax: Axes, spec: SceneSpec) -> None:
             off = -off
         a = wall.point_at(d.center_m - d.width_m / 2.0) + off
         b = wall.point_at(d.center_m + d.width_m / 2.0) + off
-        ax.plot([a[0], b[0]], [a[1], b[1]], color=OPENING_COLORS[d.kind], lw=3,
-                solid_capstyle="butt", zorder=5)
+        ax.plot(
+            [a[0], b[0]],
+            [a[1], b[1]],
+            color=OPENING_COLORS[d.kind],
+            lw=3,
+            solid_capstyle="butt",
+            zorder=5,
+        )
 
 
 def _draw_objects(ax: Axes, spec: SceneSpec, labels: bool) -> None:
@@ -187,9 +210,15 @@ def _draw_objects(ax: Axes, spec: SceneSpec, labels: bool) -> None:
         patch.set_zorder(3)
         ax.add_patch(patch)
         if labels:
-            ax.text(*shape.center_xy, obj.label, ha="center", va="center", fontsize=7,
-                    zorder=7, bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7,
-                                    "lw": 0})
+            ax.text(
+                *shape.center_xy,
+                obj.label,
+                ha="center",
+                va="center",
+                fontsize=7,
+                zorder=7,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "alpha": 0.7, "lw": 0},
+            )
 
 
 def draw_pose(
@@ -214,15 +243,22 @@ def draw_pose(
     """
     x, y, yaw = pose.x_m, pose.y_m, pose.yaw_rad
     ax.add_patch(Circle((x, y), radius_m, facecolor="none", edgecolor=color, lw=1.5, zorder=8))
-    ax.annotate("", xy=(x + 0.45 * math.cos(yaw), y + 0.45 * math.sin(yaw)), xytext=(x, y),
-                arrowprops={"arrowstyle": "->", "color": color, "lw": 1.5}, zorder=8)
+    ax.annotate(
+        "",
+        xy=(x + 0.45 * math.cos(yaw), y + 0.45 * math.sin(yaw)),
+        xytext=(x, y),
+        arrowprops={"arrowstyle": "->", "color": color, "lw": 1.5},
+        zorder=8,
+    )
     if hfov_deg is not None:
         half = math.radians(hfov_deg) / 2.0
         angles = np.linspace(yaw - half, yaw + half, 24)
-        pts = np.vstack([[x, y], np.c_[x + view_range_m * np.cos(angles),
-                                       y + view_range_m * np.sin(angles)]])
-        ax.add_patch(Polygon(pts, closed=True, facecolor=color, alpha=0.12, edgecolor="none",
-                             zorder=2))
+        pts = np.vstack(
+            [[x, y], np.c_[x + view_range_m * np.cos(angles), y + view_range_m * np.sin(angles)]]
+        )
+        ax.add_patch(
+            Polygon(pts, closed=True, facecolor=color, alpha=0.12, edgecolor="none", zorder=2)
+        )
     if label:
         ax.text(x + radius_m, y - radius_m, label, fontsize=7, color=color, zorder=8)
 
@@ -259,8 +295,7 @@ def save_topdown(
     draw_scene(ax, spec, oracle)
     if path_xy is not None and len(path_xy):
         p = np.asarray(path_xy)
-        ax.plot(p[:, 0], p[:, 1], "--", color="#e377c2", lw=1.2, zorder=7,
-                label="shortest path")
+        ax.plot(p[:, 0], p[:, 1], "--", color="#e377c2", lw=1.2, zorder=7, label="shortest path")
     if start_pose is not None:
         draw_pose(ax, start_pose, hfov_deg=hfov_deg, label="start")
     if title:

@@ -33,8 +33,13 @@ def _has_colour(img, hex_colour, tol=20):
 
 
 def test_trajectory_png_of_a_real_episode(tmp_path):
-    rec = run_episode(get_scenario("smoke-turn-around-v1"), 0, RunConfig(agent="oracle-path"),
-                      tmp_path, EpisodeHooks(on_end=episode_artefacts))
+    rec = run_episode(
+        get_scenario("smoke-turn-around-v1"),
+        0,
+        RunConfig(agent="oracle-path"),
+        tmp_path,
+        EpisodeHooks(on_end=episode_artefacts),
+    )
     assert rec.artefacts["trajectory"] == "trajectory.png"
     img = _rgb(tmp_path / "trajectory.png")
     assert img.shape[0] > 200 and img.shape[1] > 200 and img.std() > 10
@@ -66,11 +71,15 @@ def test_report_numbers_equal_the_aggregate(tmp_path, record_factory):
     (tmp_path / RESULTS_FILE).write_text("".join(r.to_json() + "\n" for r in recs))
     written = write_report(tmp_path, formats=["latex", "csv"], compare_paper=True, figures=False)
     assert {"report.md", "summary.json", "report.tex", "report.csv", "report_paper.csv"} <= set(
-        written)
+        written
+    )
     saved = json.loads((tmp_path / "summary.json").read_text())
     expected = summarize(recs).to_dict()
-    assert saved["overall"]["success_rate_pct"]["mean"] == expected["overall"][
-        "success_rate_pct"]["mean"] == 75.0  # scenarios at 50 % and 100 %
+    assert (
+        saved["overall"]["success_rate_pct"]["mean"]
+        == expected["overall"]["success_rate_pct"]["mean"]
+        == 75.0
+    )  # scenarios at 50 % and 100 %
     md = (tmp_path / "report.md").read_text()
     assert "Mission Success 2/2 scenarios" in md
     assert "Compared with the paper (by category and overall only)" in md
@@ -80,8 +89,13 @@ def test_report_numbers_equal_the_aggregate(tmp_path, record_factory):
 
 def _oracle_episode(tmp_path):
     out = tmp_path / "episode"
-    rec = run_episode(get_scenario("smoke-turn-around-v1"), 0, RunConfig(agent="oracle-path"),
-                      out, EpisodeHooks(on_end=episode_artefacts))
+    rec = run_episode(
+        get_scenario("smoke-turn-around-v1"),
+        0,
+        RunConfig(agent="oracle-path"),
+        out,
+        EpisodeHooks(on_end=episode_artefacts),
+    )
     return rec, read_trace(out / "trace.jsonl"), out
 
 
@@ -110,7 +124,10 @@ def test_an_external_scenario_gets_a_trajectory_from_its_success_region(tmp_path
     (out / "data").mkdir()
     (out / "data" / "flat.glb").write_bytes(b"glTF")
     doc = {
-        "format_version": 1, "id": rec.scenario_id, "category": rec.category, "title": "t",
+        "format_version": 1,
+        "id": rec.scenario_id,
+        "category": rec.category,
+        "title": "t",
         "start": {"x_m": 1.5, "y_m": 1.6, "yaw_deg": 90.0},
         "success": {"kind": "region", "polygon": [list(p) for p in corridor]},
         "scene": {"kind": "habitat", "scene": "data/flat.glb"},

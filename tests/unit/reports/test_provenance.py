@@ -21,8 +21,10 @@ def test_oracle_parts_are_named(record_factory) -> None:
     )
     line = prov.line()
     assert line.startswith("this run: no VLM (reasoner heuristic), ideal sensing, MuJoCo")
-    assert line.endswith("ORACLE parts: grounder sim-semantic (ground-truth masks), "
-                         "agent oracle-path (plans on the oracle map)")
+    assert line.endswith(
+        "ORACLE parts: grounder sim-semantic (ground-truth masks), "
+        "agent oracle-path (plans on the oracle map)"
+    )
 
 
 def test_weight_free_vlm_and_realistic_runs(record_factory) -> None:

@@ -15,12 +15,37 @@ B = "exit-two-obstacles-01-v1"
 def _summary(make):
     return summarize(
         [
-            make(A, 0, success=True, execution_time_wall_s=30.0, total_distance_m=5.0,
-                 total_steps=60, collisions=0, min_obstacle_clearance_m=0.3),
-            make(A, 1, success=True, execution_time_wall_s=33.0, total_distance_m=5.06,
-                 total_steps=68, collisions=1, min_obstacle_clearance_m=0.38),
-            make(B, 0, category="two-obstacles", success=False, execution_time_wall_s=60.0,
-                 collisions=3, min_obstacle_clearance_m=None, vlm_requests=8, total_steps=111),
+            make(
+                A,
+                0,
+                success=True,
+                execution_time_wall_s=30.0,
+                total_distance_m=5.0,
+                total_steps=60,
+                collisions=0,
+                min_obstacle_clearance_m=0.3,
+            ),
+            make(
+                A,
+                1,
+                success=True,
+                execution_time_wall_s=33.0,
+                total_distance_m=5.06,
+                total_steps=68,
+                collisions=1,
+                min_obstacle_clearance_m=0.38,
+            ),
+            make(
+                B,
+                0,
+                category="two-obstacles",
+                success=False,
+                execution_time_wall_s=60.0,
+                collisions=3,
+                min_obstacle_clearance_m=None,
+                vlm_requests=8,
+                total_steps=111,
+            ),
         ]
     )
 
@@ -63,8 +88,10 @@ def test_csv_is_raw_numbers_in_the_same_layout(record_factory):
 
 
 def test_latex_is_booktabs_split_in_groups_of_twelve(record_factory):
-    recs = [record_factory(f"exit-single-obstacle-{i:02d}-v1", 0, success=i % 2 == 0)
-            for i in range(1, 15)]
+    recs = [
+        record_factory(f"exit-single-obstacle-{i:02d}-v1", 0, success=i % 2 == 0)
+        for i in range(1, 15)
+    ]
     tex = to_latex(scenario_table(summarize(recs)), label="tab:ours")
     assert tex.count(r"\begin{table*}") == 2
     assert tex.count(r"\toprule") == 2 and tex.count(r"\bottomrule") == 2
