@@ -62,10 +62,29 @@ def _ground(image: bytes) -> dict:
 
 
 def _raw_exchange(url: str, head: bytes, timeout_s: float = 20.0) -> bytes:
+    """Send ``head`` and read one whole answer: the status line and headers, then as many body
+    bytes as ``content-length`` says (they may arrive in separate segments)."""
     host, port = url.removeprefix("http://").split(":")
+    data = b""
     with socket.create_connection((host, int(port)), timeout=timeout_s) as sock:
         sock.sendall(head)
-        return sock.recv(65536)
+        while b"\r\n\r\n" not in data or len(data) < _answer_length(data):
+            chunk = sock.recv(65536)
+            if not chunk:
+                break
+            data += chunk
+    return data
+
+
+def _answer_length(data: bytes) -> int:
+    """Bytes of the whole answer once its headers are in (headers + content-length)."""
+    header, _, _ = data.partition(b"\r\n\r\n")
+    length = 0
+    for line in header.split(b"\r\n")[1:]:
+        name, _, value = line.partition(b":")
+        if name.strip().lower() == b"content-length":
+            length = int(value.strip())
+    return len(header) + 4 + length
 
 
 def test_keep_alive_connection_survives_bad_requests(tiny_models) -> None:
