@@ -102,10 +102,10 @@ class AgentConfig:
         path_check_skip_m: The first part of the route near the robot is not revalidated,
             metres.
 
-        goal_offset_m: The goal lies this far beyond the threshold (paper: 0.5 m); passed to
-            door localization and fusion.
+        goal_offset_m: The goal lies this far beyond the threshold (ours; the paper states
+            none); passed to door localization and fusion.
         success_margin_m: The agent declares success once it believes it is this far past the
-            threshold (the paper's 0.5 m, the same as the geometric success test) ...
+            threshold (the 0.5 m of the geometric success test; ours, the paper states none) ...
         success_buffer_m: ... plus this buffer, so a few centimetres of localization error do
             not turn a believed success into a stop just short of the line.
 
