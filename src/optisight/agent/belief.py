@@ -9,10 +9,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from optisight.agent.base import State
+from optisight.perception.candidates import MarkedCandidates
 from optisight.perception.door_target import DoorTarget
 from optisight.planning import Plan
 from optisight.reasoning.async_reasoner import Ticket
-from optisight.types import Action, Pose
+from optisight.types import Action, Observation, Pose
 
 
 @dataclass(frozen=True)
@@ -23,11 +24,28 @@ class DeadEnd:
         center_xy: Its threshold centre (world, metres).
         normal_xy: The normal it was approached along (pointing away from the start room).
         reason: Why it is a dead end.
+        width_m: Its clear width, metres.
     """
 
     center_xy: np.ndarray
     normal_xy: np.ndarray
     reason: str
+    width_m: float = 0.0
+
+    def hides(self, from_xy: np.ndarray, target_xy: np.ndarray) -> bool:
+        """Whether the line of sight from ``from_xy`` to ``target_xy`` passes through this
+        doorway's opening from the start room's side: what is seen through a dead end lies in
+        it."""
+        a = float(np.dot(np.asarray(from_xy, dtype=float) - self.center_xy, self.normal_xy))
+        c = float(np.dot(np.asarray(target_xy, dtype=float) - self.center_xy, self.normal_xy))
+        if not a < 0.0 < c:
+            return False
+        t = a / (a - c)
+        cross = np.asarray(from_xy, dtype=float) + t * (
+            np.asarray(target_xy, dtype=float) - np.asarray(from_xy, dtype=float)
+        )
+        along = np.array([-self.normal_xy[1], self.normal_xy[0]])
+        return abs(float(np.dot(cross - self.center_xy, along))) <= self.width_m / 2
 
 
 @dataclass
@@ -70,6 +88,21 @@ class Belief:
             across views.
         looked_around_at: The door target the agent looked around beyond (before claiming
             success), or ``None``.
+        pursued: The candidate the reasoner chose (localized when it was chosen), which Find
+            localizes again, or ``None`` (Find takes the best detection).
+        offer: The marks offered with the pending or last reasoner request, or ``None`` ...
+        offer_step: ... the observation step they were proposed on ...
+        offer_obs: ... and that observation (a chosen mark is localized on it).
+        bumps: Obstacles found only by bumping into them (glass: invisible to depth), as
+            world segments ``(a_xy, b_xy)``; they are re-marked on the map after every frame.
+        unlocalized_scans: Scans in a row that did not re-localize the target.
+        relocalized_at_step: The observation step of the last re-localization attempt.
+        tried: Candidate doorways already pursued (world threshold centres).
+        surveyed: Search has made its first full turn.
+        picks: Doorways the reasoner chose during that turn, with the free depth seen beyond
+            each (metres), ranked after it.
+        threshold_hits: Target threshold centres (world) of the collisions in a target's
+            opening.
     """
 
     state: State = State.SEARCH
@@ -103,6 +136,17 @@ class Belief:
     dead_ends: list[DeadEnd] = field(default_factory=list)
     candidates: list[DoorTarget] = field(default_factory=list)
     looked_around_at: DoorTarget | None = None
+    pursued: DoorTarget | None = None
+    offer: MarkedCandidates | None = None
+    offer_step: int | None = None
+    offer_obs: Observation | None = None
+    bumps: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    unlocalized_scans: int = 0
+    relocalized_at_step: int = -10
+    tried: list[np.ndarray] = field(default_factory=list)
+    threshold_hits: list[np.ndarray] = field(default_factory=list)
+    surveyed: bool = False
+    picks: list[tuple[DoorTarget, float]] = field(default_factory=list)
 
     def remember_candidate(self, door: DoorTarget, radius_m: float) -> None:
         """Keep ``door`` among the candidates unless one lies within ``radius_m`` of it."""
@@ -111,10 +155,15 @@ class Belief:
                 return
         self.candidates.append(door)
 
-    def dead_end_near(self, xy: np.ndarray, radius_m: float) -> DeadEnd | None:
-        """The remembered dead end whose threshold centre lies within ``radius_m`` of ``xy``."""
+    def dead_end_near(
+        self, xy: np.ndarray, radius_m: float, from_xy: np.ndarray | None = None
+    ) -> DeadEnd | None:
+        """The remembered dead end whose threshold centre lies within ``radius_m`` of ``xy``,
+        or (given the viewpoint ``from_xy``) through whose opening ``xy`` was seen."""
         for d in self.dead_ends:
             if float(np.linalg.norm(np.asarray(xy, dtype=float) - d.center_xy)) < radius_m:
+                return d
+            if from_xy is not None and d.hides(from_xy, xy):
                 return d
         return None
 

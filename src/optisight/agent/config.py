@@ -33,7 +33,23 @@ class AgentConfig:
             meanwhile.
         search_left_first: Sweep to the left (counter-clockwise) first.
         search_ask_every_sweep: Ask the reasoner again after every sweep even when nothing
-            was flagged (the paper's schedule; more requests).
+            was flagged (the paper's schedule; more requests). ``None`` (default): when the
+            reasoner is a VLM.
+        survey_first: Search's first full turn only collects the reasoner's choices, which
+            are then ranked (most free depth beyond first); ``None`` (default): when the
+            reasoner is not a VLM (a VLM judges each view as it comes, the paper's schedule).
+        search_marks: Offer the grounder's candidates to the reasoner as numbered marks
+            (set-of-marks) and pursue the mark it chooses.
+        max_marks: At most this many marks per image.
+        mark_box_iou: A reply's ``target_box`` picks the offered detection it overlaps by at
+            least this IoU (when it names no mark).
+        pursue_radius_m: Find localizes the pursued candidate again only within this distance
+            of where it was chosen, metres (half the spacing of two doorways: a door width
+            plus the wall between them is at least 1 m).
+        relocalize_radius_m: Scan replaces the target with a detection within this distance of
+            it (same reasoning), metres.
+        target_lost_scans: Scans in a row that do not re-localize a target that should be in
+            view before it counts as lost (Recover).
         search_candidate_check: Run the grounder on each sweep view and make it a decision
             point when it flags a door candidate the reasoner has not judged yet.
         search_candidate_score: Grounder score that counts as a candidate.
@@ -123,6 +139,13 @@ class AgentConfig:
         max_backoff_multiple: ... times the number of recoveries, up to this multiple.
         collision_mark_radius_m: Radius of the obstacle marked at a collision point.
         collision_mark_offset_m: The mark lies this far beyond the robot's radius, metres.
+        bump_seen_radius_m: A collision with no mapped obstacle within this distance of the
+            contact point hit something depth does not see (glass), metres ...
+        bump_pane_half_m: ... marked as a flat pane across the heading, this far to each side
+            of the contact point (half the narrowest door of the homes, so a pane in a doorway
+            closes it), and kept on the map (depth keeps seeing through it), metres.
+        threshold_bumps: Collisions in the target's opening (clear of its jambs) after which
+            the doorway counts as closed (a mirror, glass in a frame): a dead end.
         margin_shrink: After an invalid path the safety margin is scaled by this ...
         min_margin_scale: ... down to this factor.
         keep_target_recoveries: Up to this many recoveries the target is kept and replanned.
@@ -142,7 +165,14 @@ class AgentConfig:
     search_turns_per_sweep: int = 9
     search_turn_interval_s: float = 0.3
     search_left_first: bool = True
-    search_ask_every_sweep: bool = False
+    search_ask_every_sweep: bool | None = None
+    survey_first: bool | None = None
+    search_marks: bool = True
+    max_marks: int = 6
+    mark_box_iou: float = 0.3
+    pursue_radius_m: float = 0.5
+    relocalize_radius_m: float = 0.5
+    target_lost_scans: int = 3
     search_candidate_check: bool = True
     search_candidate_score: float = 0.3
     reasoner_turn_deg: float = 30.0
@@ -208,8 +238,11 @@ class AgentConfig:
     max_backoff_multiple: int = 3
     collision_mark_radius_m: float = 0.12
     collision_mark_offset_m: float = 0.05
+    bump_seen_radius_m: float = 0.15
+    bump_pane_half_m: float = 0.35
+    threshold_bumps: int = 2
     margin_shrink: float = 0.6
-    min_margin_scale: float = 0.2
+    min_margin_scale: float = 0.1
     keep_target_recoveries: int = 2
     max_recoveries: int = 8
     reasoner_in_recover: bool = True

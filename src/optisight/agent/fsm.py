@@ -25,6 +25,7 @@ from optisight.agent.base import Decision, EventSink, State
 from optisight.agent.belief import Belief
 from optisight.agent.config import AgentConfig
 from optisight.agent.handlers import HANDLERS, AgentCore, enter_recover
+from optisight.agent.handlers.recover import mark_bumps
 from optisight.agent.registry import PolicyContext
 from optisight.mapping import ObstacleMap
 from optisight.perception.base import Grounder
@@ -107,6 +108,8 @@ class OptiSightAgent:
         """Enter the frame into the map and the visit counts (once per frame)."""
         if observation.step != self._integrated_step:
             self.core.map.integrate(observation)
+            if self.core.belief.bumps:  # depth sees through them: keep them on the map
+                mark_bumps(self.core, self.core.belief.bumps)
             self.core.belief.visit(observation.pose, self.core.config.visit_cell_m)
             self._integrated_step = observation.step
 

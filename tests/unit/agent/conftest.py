@@ -41,9 +41,8 @@ def reply(
     """A parsed reasoner reply (``parse_ok=True``) unless ``kw`` says otherwise."""
     kw.setdefault("parse_ok", True)
     kw.setdefault("parse_mode", "json")
-    return Reply(
-        target_visible=visible, target_box=None, next_action=action, reasoning=reasoning, **kw
-    )
+    kw.setdefault("target_box", None)
+    return Reply(target_visible=visible, next_action=action, reasoning=reasoning, **kw)
 
 
 @dataclass
@@ -145,7 +144,9 @@ def make_rig(
     reasoner: Any = None,
     **config: Any,
 ) -> Rig:
-    """A reset agent; ``config`` are :class:`AgentConfig` fields."""
+    """A reset agent; ``config`` are :class:`AgentConfig` fields (the first-turn survey is off
+    unless asked for, so a scripted reply is followed at once)."""
+    config.setdefault("survey_first", False)
     grounder = grounder if grounder is not None else ScriptedGrounder()
     reasoner = reasoner if reasoner is not None else ScriptedReasoner()
     agent = OptiSightAgent(grounder, reasoner, AgentConfig(**config))
@@ -158,7 +159,9 @@ def make_core(
     obs: Observation, grounder: Any = None, reasoner: Any = None, **config: Any
 ) -> tuple[AgentCore, list[dict[str, Any]]]:
     """The FSM's shared core for calling one handler directly, with ``obs`` in its map;
-    ``config`` are :class:`AgentConfig` fields. Returns the core and its trace events."""
+    ``config`` are :class:`AgentConfig` fields (survey off unless asked for). Returns the
+    core and its trace events."""
+    config.setdefault("survey_first", False)
     grounder = grounder if grounder is not None else ScriptedGrounder()
     reasoner = reasoner if reasoner is not None else ScriptedReasoner()
     core = AgentCore(grounder, reasoner, AgentConfig(**config))

@@ -30,7 +30,7 @@ from optisight.planning import (
 from optisight.reasoning.async_reasoner import AsyncReasoner
 from optisight.reasoning.base import Reasoner, ReasonerContext
 from optisight.reasoning.schema import Reply
-from optisight.types import Action, Detection, Observation
+from optisight.types import Action, Detection, Mark, Observation
 
 
 def _discard(event: dict[str, Any]) -> None:
@@ -99,8 +99,10 @@ class AgentCore:
 
     # ---- I/O --------------------------------------------------------------------------------
 
-    def context(self, state: State, obs: Observation, **hints: Any) -> ReasonerContext:
-        """What the reasoner is told besides the image."""
+    def context(
+        self, state: State, obs: Observation, marks: tuple[Mark, ...] = (), **hints: Any
+    ) -> ReasonerContext:
+        """What the reasoner is told besides the image (and the marks drawn on it)."""
         b = self.belief
         return ReasonerContext(
             goal=self.instruction,
@@ -113,16 +115,28 @@ class AgentCore:
             },
             hints=hints,
             image_size=(obs.intrinsics.width, obs.intrinsics.height),
+            marks=marks,
         )
 
-    def ask(self, state: State, obs: Observation, **hints: Any) -> Reply | None:
-        """Ask the reasoner; returns the reply, or None while an async request is in flight."""
+    def ask(
+        self, state: State, obs: Observation, marks: tuple[Mark, ...] = (), **hints: Any
+    ) -> Reply | None:
+        """Ask the reasoner (with ``marks`` drawn on the image); returns the reply, or None
+        while an async request is in flight."""
         b = self.belief
         if b.reasoner_ticket is None:
-            ctx = self.context(state, obs, **hints)
+            ctx = self.context(state, obs, marks, **hints)
             b.reasoner_ticket = self.async_reasoner.submit(state.value, obs, ctx)
             b.request_yaw_rad, b.request_step = obs.pose.yaw_rad, obs.step
-            self.emit({"type": "reasoner_request", "state": state.value, "step": obs.step, **hints})
+            self.emit(
+                {
+                    "type": "reasoner_request",
+                    "state": state.value,
+                    "step": obs.step,
+                    "marks": [m.to_dict() for m in marks],
+                    **hints,
+                }
+            )
         reply = self.async_reasoner.poll()
         if reply is None:
             return None
@@ -140,11 +154,18 @@ class AgentCore:
         )
         return reply
 
-    def detect(self, obs: Observation, prompts: tuple[str, ...]) -> list[Detection]:
-        """The grounder's detections (none if it fails; the failure is traced)."""
+    def detect(
+        self, obs: Observation, prompts: tuple[str, ...], *, candidates: bool = False
+    ) -> list[Detection]:
+        """The grounder's detections (none if it fails; the failure is traced).
+
+        With ``candidates``, a grounder that proposes its own rejected candidates (closet
+        doors, windows: ``detect_candidates``) is asked for those too, instead of ``prompts``.
+        """
         t0 = time.perf_counter()
+        propose = getattr(self.grounder, "detect_candidates", None) if candidates else None
         try:
-            dets = list(self.grounder.detect(obs, prompts))
+            dets = list(propose(obs) if callable(propose) else self.grounder.detect(obs, prompts))
             # A fallback grounder answers for a failed primary; the failure is still recorded.
             error = getattr(self.grounder, "last_error", None)
         except OptiSightError as exc:

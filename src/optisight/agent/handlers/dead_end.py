@@ -20,6 +20,7 @@ from optisight.agent.base import Decision, State
 from optisight.agent.belief import DeadEnd
 from optisight.agent.handlers.core import AgentCore
 from optisight.mapping.enclosure import region_beyond
+from optisight.perception.door_target import DoorTarget
 from optisight.types import Action, Observation
 
 
@@ -54,15 +55,23 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
     if not region.enclosed:
         return None
     reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
-    b.dead_ends.append(DeadEnd(door.center_xy.copy(), door.normal_xy.copy(), reason))
-    core.emit(
-        {
-            "type": "dead_end",
-            "step": obs.step,
-            "center_xy": [float(v) for v in door.center_xy],
-            "reason": reason,
-        }
-    )
+    remember_dead_end(core, door, reason, obs.step)
     b.door, b.plan, core.follower = None, None, None
     b.turned_deg, b.ask_on_arrival = 0.0, True
     return core.goto(state, State.SEARCH, f"dead end: {reason}; look for another doorway")
+
+
+def remember_dead_end(core: AgentCore, door: DoorTarget, reason: str, step: int) -> None:
+    """Remember ``door`` as a dead end with ``reason`` (and trace it)."""
+    core.belief.dead_ends.append(
+        DeadEnd(door.center_xy.copy(), door.normal_xy.copy(), reason, float(door.width_m))
+    )
+    core.emit(
+        {
+            "type": "dead_end",
+            "step": step,
+            "center_xy": [float(v) for v in door.center_xy],
+            "width_m": round(float(door.width_m), 3),
+            "reason": reason,
+        }
+    )

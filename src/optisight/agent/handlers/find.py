@@ -10,11 +10,11 @@ import numpy as np
 
 from optisight.agent.base import Decision, State
 from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.pursuit import CANDIDATE_PROMPTS, pick_for_find
 from optisight.geometry.camera import bearing_of_pixel
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.fusion import fuse_door_targets
-from optisight.perception.localization import localize_door
 from optisight.types import Action, Detection, Observation
 
 F = State.FIND
@@ -25,16 +25,15 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
     b, cfg = core.belief, core.config
     if core.is_tilted_from(obs, 0.0):
         return core.act(F, F, Action.tilt(0.0), "level the camera to look")
-    dets = [d for d in core.detect(obs, DOOR_PROMPTS) if d.score > 0]
-    target = None
-    if dets:
-        turn = _centring_turn(core, obs, dets[0])
+    pursuing = b.pursued is not None
+    prompts = CANDIDATE_PROMPTS if pursuing else DOOR_PROMPTS
+    dets = [d for d in core.detect(obs, prompts, candidates=pursuing) if d.score > 0]
+    det, target = pick_for_find(core, obs, dets)
+    if det is not None:
+        turn = _centring_turn(core, obs, det)
         if turn is not None:
             b.find_pass += 1
             return core.act(F, F, Action.turn(turn), "bring the whole target into view")
-        target = localize_door(dets[0], obs, core.localization)
-        if target is not None and target.partial:
-            target = None  # an opening cut by the image edge is not a confirmed doorway
     b.find_pass += 1
     if target is not None:
         b.find_targets.append(target)
@@ -45,19 +44,22 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
         door = fuse_door_targets(b.find_targets, core.fusion)
         passes = len(b.find_targets)
         b.reset_find()
-        known = b.dead_end_near(door.center_xy, cfg.dead_end_radius_m)
+        known = b.dead_end_near(door.center_xy, cfg.dead_end_radius_m, obs.pose.xy)
         if known is not None:
             core.emit({"type": "dead_end_rejected", "reason": known.reason, **door_dict(door)})
             b.find_failures += 1
             b.find_fail_xy = obs.pose.xy
             return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
-        b.door = door
+        b.door, b.pursued, b.unlocalized_scans = door, None, 0
+        b.relocalized_at_step = obs.step
         b.remember_candidate(door, cfg.dead_end_radius_m)
+        b.tried.append(door.center_xy.copy())
         core.emit({"type": "door_target", "passes": passes, **door_dict(door)})
         b.turned_deg, b.find_failures = 0.0, 0
         return core.goto(F, State.SCAN, "target localized in 3D")
     if b.find_pass >= cfg.find_passes:
         b.reset_find()
+        b.pursued = None
         b.find_failures += 1
         b.find_fail_xy = obs.pose.xy
         return core.goto(F, State.SEARCH, "target not confirmed; back to Search")

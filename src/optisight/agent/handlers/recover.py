@@ -10,6 +10,10 @@ import numpy as np
 from optisight.agent.base import Decision, State
 from optisight.agent.belief import route_signature
 from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.dead_end import remember_dead_end
+from optisight.agent.handlers.pursuit import offer_marks, pursued_from
+from optisight.perception.door_target import DoorTarget
+from optisight.reasoning.schema import NextAction
 from optisight.types import Action, ActionKind, Observation, StepResult
 
 R = State.RECOVER
@@ -42,30 +46,109 @@ def enter_recover(
 
 
 def _mark_collision(core: AgentCore, obs: Observation, last: StepResult) -> None:
-    """Mark the blocked spot just beyond the robot (ahead, or behind after a backward move)."""
-    cfg = core.config
+    """Mark the blocked spot just beyond the robot (ahead, or behind after a backward move).
+
+    When the map holds no obstacle near the contact point, the robot hit something depth does
+    not see (glass): a pane across the heading is marked and kept (:attr:`Belief.bumps`). A
+    pane in the target's doorway, or ``threshold_bumps`` collisions there (a mirror, a pane
+    in a frame), make that doorway a dead end.
+    """
+    b, cfg = core.belief, core.config
     heading = np.array([math.cos(obs.pose.yaw_rad), math.sin(obs.pose.yaw_rad)])
     backward = last.info.get("action", {}).get("kind") == ActionKind.MOVE_BACKWARD.value
     sign = -1.0 if backward else 1.0
-    reach_m = cfg.map.robot_radius_m + cfg.collision_mark_offset_m
-    core.map.mark_obstacle(obs.pose.xy + sign * heading * reach_m, cfg.collision_mark_radius_m)
+    contact = obs.pose.xy + sign * heading * (cfg.map.robot_radius_m + cfg.collision_mark_offset_m)
+    seen = core.map.sample(core.map.occupied, _disk_points(contact, cfg.bump_seen_radius_m))
+    unseen = not bool(np.any(seen))
+    if unseen:
+        across = np.array([-heading[1], heading[0]]) * cfg.bump_pane_half_m
+        pane = (contact - across, contact + across)
+        b.bumps.append(pane)
+        mark_bumps(core, [pane])
+        core.emit({"type": "unseen_obstacle", "step": obs.step, "contact_xy": contact.tolist()})
+    else:
+        core.map.mark_obstacle(contact, cfg.collision_mark_radius_m)
+    door = b.door
+    if door is None or backward or not _in_doorway(core, door, contact):
+        return
+    b.threshold_hits.append(door.center_xy.copy())
+    hits = sum(
+        1
+        for xy in b.threshold_hits
+        if float(np.linalg.norm(xy - door.center_xy)) < cfg.dead_end_radius_m
+    )
+    if unseen or hits >= cfg.threshold_bumps:
+        what = "a pane depth does not see (glass)" if unseen else "something in the opening"
+        reason = f"closed by {what}: {hits} collision(s) at the threshold"
+        remember_dead_end(core, door, reason, obs.step)
+        b.door = None
+
+
+def _in_doorway(core: AgentCore, door: DoorTarget, contact_xy: np.ndarray) -> bool:
+    """Whether a contact point lies in ``door``'s opening (near its threshold, clear of its
+    jambs by the robot radius)."""
+    cfg = core.config
+    offset = contact_xy - door.center_xy
+    along = abs(float(np.dot(offset, door.normal_xy)))
+    lateral = abs(float(door.normal_xy[0] * offset[1] - door.normal_xy[1] * offset[0]))
+    return along < cfg.approach_m and lateral < door.width_m / 2 - cfg.map.robot_radius_m
+
+
+def mark_bumps(core: AgentCore, panes: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """Mark each pane on the map as a wall (depth sees through it, so it is re-marked after
+    every frame)."""
+    step_m = core.map.resolution_m
+    for a, c in panes:
+        n = max(2, int(np.ceil(float(np.linalg.norm(c - a)) / step_m)) + 1)
+        for t in np.linspace(0.0, 1.0, n):
+            core.map.mark_obstacle(a + t * (c - a), step_m / 2, wall=True)
+
+
+def _disk_points(centre: np.ndarray, radius_m: float, n: int = 5) -> np.ndarray:
+    """A grid of points covering a disk (for sampling map cells around a point)."""
+    g = np.linspace(-radius_m, radius_m, n)
+    pts = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    return centre + pts[np.linalg.norm(pts, axis=1) <= radius_m + 1e-9]
 
 
 def handle_recover(core: AgentCore, obs: Observation) -> Decision:
-    """Re-establish the objective: keep and replan, re-localize, or search again."""
+    """Re-establish the objective from the reasoner's reply: pursue the candidate it chose,
+    keep and replan the target, re-localize it, turn the way it says, or search again."""
     b, cfg = core.belief, core.config
-    visible = False
+    reply = None
     if cfg.reasoner_in_recover:
-        reply = core.ask(R, obs, reason=b.recover_reason, attempt=b.recoveries)
+        if b.reasoner_ticket is None:
+            b.offer = offer_marks(core, obs) if cfg.search_marks else None
+            b.offer_step, b.offer_obs = obs.step, obs
+        marks = b.offer.marks if b.offer is not None else ()
+        reply = core.ask(R, obs, marks, reason=b.recover_reason, attempt=b.recoveries)
         if reply is None:
             wait = Action(ActionKind.WAIT, cfg.search_turn_interval_s)
             return core.act(R, R, wait, "waiting for the reasoner")
-        visible = reply.target_visible
-    if b.door is not None and b.recoveries <= cfg.keep_target_recoveries:
+    if b.recover_reason.startswith("target lost"):
+        b.door = None
+    chosen = pursued_from(core, obs, reply) if reply is not None else None
+    door = b.door
+    far_m = math.inf if door is None or chosen is None else _distance(chosen, door)
+    if chosen is not None and far_m > cfg.pursue_radius_m:
+        b.door, b.pursued = None, chosen
+        b.reset_find()
+        return core.goto(R, State.FIND, "reasoner chose another candidate: localize it")
+    if door is not None and b.recoveries <= cfg.keep_target_recoveries:
         return core.goto(R, State.SCAN, "objective kept: replan with the new obstacle")
-    if visible:
+    if reply is not None and reply.target_visible:
+        b.pursued = chosen
+        b.reset_find()
         return core.goto(R, State.FIND, "objective re-established: re-localize the target")
     b.door = None
     b.turned_deg = 0.0
     b.ask_on_arrival = True
+    if reply is not None and reply.next_action in (NextAction.TURN_LEFT, NextAction.TURN_RIGHT):
+        sign = 1.0 if reply.next_action is NextAction.TURN_LEFT else -1.0
+        turn = Action.turn(sign * cfg.reasoner_turn_deg)
+        b.pending.append((turn, f"reasoner: {reply.reasoning}"))
     return core.goto(R, State.SEARCH, "target lost: search again")
+
+
+def _distance(a: DoorTarget, c: DoorTarget) -> float:
+    return float(np.linalg.norm(a.center_xy - c.center_xy))

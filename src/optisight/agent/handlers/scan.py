@@ -11,8 +11,10 @@ from optisight.agent.base import Decision, State
 from optisight.agent.belief import route_signature, signed_distance_past
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.navigate import path_still_clear
+from optisight.agent.handlers.pursuit import relocalize
 from optisight.agent.handlers.recover import enter_recover
 from optisight.errors import PlanningError
+from optisight.geometry.camera import wrap_angle
 from optisight.perception.door_target import DoorTarget
 from optisight.planning import Plan
 from optisight.types import Action, Observation
@@ -23,6 +25,16 @@ C = State.SCAN
 def handle_scan(core: AgentCore, obs: Observation) -> Decision:
     """Tilt down, then plan and hand the route to Navigate."""
     b, cfg = core.belief, core.config
+    if b.door is not None and obs.step - b.relocalized_at_step > 1:  # once per Scan visit
+        b.relocalized_at_step = obs.step
+        if relocalize(core, obs):
+            b.unlocalized_scans = 0
+        elif should_see(core, b.door, obs):
+            b.unlocalized_scans += 1
+            if b.unlocalized_scans >= cfg.target_lost_scans:
+                b.unlocalized_scans = 0
+                why = f"target lost: not re-localized in {cfg.target_lost_scans} scans"
+                return enter_recover(core, C, why, obs, None)
     if core.is_tilted_from(obs, math.radians(cfg.scan_tilt_deg)):
         return core.act(C, C, Action.tilt(cfg.scan_tilt_deg), "tilt down to scan the floor")
     door = b.door
@@ -60,10 +72,45 @@ def plan_route(core: AgentCore, door: DoorTarget, obs: Observation) -> Plan:
     half_clear_m = max(cfg.near_axis_min_m, door.width_m / 2 - cfg.near_axis_jamb_m)
     near_axis = before > -cfg.near_axis_depth_m and abs(lateral) < half_clear_m
     target = door.center_xy if near_axis else approach
-    plan = core.planner.plan(obs.pose.xy, target, core.map, margin_scale=b.margin_scale)
+    plan = plan_shrinking(core, obs.pose.xy, target)
     beyond_m = cfg.route_beyond_goal_m + cfg.success_buffer_m
     tail = [door.center_xy, door.goal_xy + beyond_m * door.normal_xy]
     plan = plan.extended(np.asarray(tail))
     if route_signature(plan.waypoints_xy, cfg.route_cell_m) in b.blocked_routes:
         raise PlanningError("the only route found is one that was already blocked")
     return plan
+
+
+def plan_shrinking(core: AgentCore, start_xy: np.ndarray, goal_xy: np.ndarray) -> Plan:
+    """A plan with the widest safety margin that admits one: the belief's margin scale first,
+    then shrunk by ``margin_shrink`` down to ``min_margin_scale`` (the robot radius is always
+    kept); the scale that worked becomes the belief's, so the route is revalidated with it.
+
+    Raises:
+        PlanningError: No plan even with the smallest margins.
+    """
+    b, cfg = core.belief, core.config
+    scale = b.margin_scale
+    while True:
+        try:
+            plan = core.planner.plan(start_xy, goal_xy, core.map, margin_scale=scale)
+        except PlanningError:
+            if scale <= cfg.min_margin_scale:
+                raise
+            scale = max(cfg.min_margin_scale, scale * cfg.margin_shrink)
+            continue
+        b.margin_scale = scale
+        return plan
+
+
+def should_see(core: AgentCore, door: DoorTarget, obs: Observation) -> bool:
+    """Whether ``door`` lies well inside the camera's horizontal field of view, before the robot
+    and within the depth sensor's reliable range (so failing to re-localize it means
+    something)."""
+    k, cfg = obs.intrinsics, core.config
+    rel = door.center_xy - obs.pose.xy
+    dist = float(np.linalg.norm(rel))
+    half_fov = math.atan2(k.width / 2, k.fx) - math.radians(cfg.find_off_centre_deg) / 2
+    bearing = abs(float(wrap_angle(math.atan2(rel[1], rel[0]) - obs.pose.yaw_rad)))
+    before = signed_distance_past(door, obs.pose.xy) < -cfg.approach_m
+    return before and bearing < half_fov and 2 * door.width_m < dist < cfg.map.max_range_m

@@ -8,13 +8,16 @@ import math
 import numpy as np
 
 from optisight.agent.base import Decision, State
+from optisight.agent.belief import Belief
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.explore import start_frontier_leg, step_frontier_leg
+from optisight.agent.handlers.pursuit import offer_marks, pursued_from
 from optisight.geometry.camera import wrap_angle
 from optisight.perception.base import DOOR_PROMPTS
+from optisight.perception.door_target import DoorTarget
 from optisight.perception.localization import localize_door
 from optisight.reasoning.schema import NextAction, Reply
-from optisight.types import Action, ActionKind, Observation
+from optisight.types import Action, ActionKind, Detection, Observation
 
 S = State.SEARCH
 
@@ -31,13 +34,18 @@ def handle_search(core: AgentCore, obs: Observation) -> Decision:
         if b.sweep_turns_left > 0:
             return sweep_turn(core)
         if b.turned_deg >= cfg.explore_after_deg:
-            return explore(core, obs)
+            return after_full_turn(core, obs)
         b.sweep_turns_left = cfg.search_turns_per_sweep
         return sweep_turn(core)
     core.explore_follower = None  # a decision point ends an exploration leg
     if b.reasoner_ticket is None:
         b.asked_views.append((obs.pose.x_m, obs.pose.y_m, obs.pose.yaw_rad))
-    reply = core.ask(S, obs, turned_deg=round(b.turned_deg))
+        if not cfg.search_marks:
+            b.offer = None
+        elif b.offer_step != obs.step:
+            door_candidates(core, obs)
+    marks = b.offer.marks if b.offer is not None else ()
+    reply = core.ask(S, obs, marks, turned_deg=round(b.turned_deg))
     if reply is None:  # asynchronous: keep scanning while the reasoner thinks
         if b.sweep_turns_left > 0:
             return sweep_turn(core)
@@ -51,13 +59,20 @@ def _follow_reply(core: AgentCore, obs: Observation, reply: Reply) -> Decision:
     if reply.target_visible or reply.next_action is NextAction.APPROACH_TARGET:
         asked_yaw = obs.pose.yaw_rad if b.request_yaw_rad is None else b.request_yaw_rad
         back = wrap_angle(asked_yaw - obs.pose.yaw_rad)
+        pick = pursued_from(core, obs, reply)
+        if surveying(core):  # remember the choice, rank the choices after the full turn
+            if pick is not None:
+                b.picks.append((pick, _mark_fact(b, reply.mark, "depth_beyond_m")))
+            return _sweep_on(core)
         b.sweep_turns_left = 0
         b.reset_find()
+        b.pursued = pick
         if abs(math.degrees(back)) > 1.0:  # the reply is about an earlier view
             b.pending.append((Action.turn(math.degrees(back)), "turn back to the view"))
-        return core.goto(S, State.FIND, f"reasoner: target visible ({reply.reasoning})")
+        mark = f"mark {reply.mark}" if reply.mark is not None else "no mark"
+        return core.goto(S, State.FIND, f"reasoner: target visible, {mark} ({reply.reasoning})")
     if b.turned_deg >= cfg.explore_after_deg:
-        return explore(core, obs)
+        return after_full_turn(core, obs)
     if reply.next_action in (NextAction.TURN_LEFT, NextAction.TURN_RIGHT):
         sign = 1.0 if reply.next_action is NextAction.TURN_LEFT else -1.0
         b.turned_deg += cfg.reasoner_turn_deg
@@ -76,8 +91,68 @@ def _follow_reply(core: AgentCore, obs: Observation, reply: Reply) -> Decision:
         move = Action.forward(cfg.explore_step_m)
         return core.act(S, S, move, f"reasoner: {reply.reasoning}")
     # scan_around, stop (not allowed inside the room), parse failures and errors: sweep.
-    b.sweep_turns_left = cfg.search_turns_per_sweep
+    return _sweep_on(core)
+
+
+def _sweep_on(core: AgentCore) -> Decision:
+    """Go on sweeping (a new sweep when the current one is done)."""
+    b = core.belief
+    if b.sweep_turns_left <= 0:
+        b.sweep_turns_left = core.config.search_turns_per_sweep
     return sweep_turn(core)
+
+
+def surveying(core: AgentCore) -> bool:
+    """Whether Search is in its first full turn and only collects the reasoner's choices
+    (``survey_first``; by default when the reasoner is not a VLM: without one, a doorway can
+    only be ranked against the others once all are seen)."""
+    survey = core.config.survey_first
+    if survey is None:
+        survey = not core.reasoner.uses_vlm
+    return survey and not core.belief.surveyed
+
+
+def _mark_fact(b: Belief, mark_id: int | None, key: str) -> float:
+    for m in b.offer.marks if b.offer is not None else ():
+        if m.id == mark_id:
+            value = m.facts.get(key, 0.0)
+            return float(value) if isinstance(value, (int, float)) else 0.0
+    return 0.0
+
+
+def after_full_turn(core: AgentCore, obs: Observation) -> Decision:
+    """A full turn without a target: pursue the best choice or remembered doorway, or explore."""
+    core.belief.surveyed = True
+    return revisit_candidate(core, obs) or explore(core, obs)
+
+
+def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
+    """Face the best doorway not yet tried nor known as a dead end and localize it again
+    (Find): the reasoner's choices first (most free depth beyond first), then the nearest
+    remembered candidate."""
+    b, cfg = core.belief, core.config
+
+    def open_(c: DoorTarget) -> bool:
+        if b.dead_end_near(c.center_xy, cfg.dead_end_radius_m, obs.pose.xy) is not None:
+            return False
+        return all(float(np.linalg.norm(c.center_xy - t)) >= cfg.pursue_radius_m for t in b.tried)
+
+    picks = sorted((p for p in b.picks if open_(p[0])), key=lambda p: -p[1])
+    near = sorted(
+        (c for c in b.candidates if open_(c)),
+        key=lambda c: float(np.linalg.norm(c.center_xy - obs.pose.xy)),
+    )
+    best = picks[0][0] if picks else (near[0] if near else None)
+    if best is None:
+        return None
+    best_d = float(np.linalg.norm(best.center_xy - obs.pose.xy))
+    b.tried.append(best.center_xy.copy())
+    b.pursued, b.turned_deg, b.sweep_turns_left = best, 0.0, 0
+    b.reset_find()
+    rel = best.center_xy - obs.pose.xy
+    turn = math.degrees(wrap_angle(math.atan2(rel[1], rel[0]) - obs.pose.yaw_rad))
+    b.pending.append((Action.turn(turn), "face the remembered doorway"))
+    return core.goto(S, State.FIND, f"revisit a remembered doorway {best_d:.1f} m away")
 
 
 def sweep_turn(core: AgentCore) -> Decision:
@@ -148,11 +223,10 @@ def at_decision_point(core: AgentCore, obs: Observation) -> bool:
     ask_on_arrival, b.ask_on_arrival = b.ask_on_arrival, False
     if ask_on_arrival and novel_view(core, obs, math.inf):
         return True
-    if (
-        b.sweep_turns_left <= 0
-        and cfg.search_ask_every_sweep
-        and novel_view(core, obs, cfg.sweep_view_tol_deg)
-    ):
+    every_sweep = cfg.search_ask_every_sweep
+    if every_sweep is None:  # the paper's schedule for a VLM, perception-triggered otherwise
+        every_sweep = core.reasoner.uses_vlm
+    if b.sweep_turns_left <= 0 and every_sweep and novel_view(core, obs, cfg.sweep_view_tol_deg):
         return True
     if not cfg.search_candidate_check or not novel_view(core, obs, cfg.candidate_view_tol_deg):
         return False
@@ -160,12 +234,26 @@ def at_decision_point(core: AgentCore, obs: Observation) -> bool:
         if float(np.linalg.norm(obs.pose.xy - b.find_fail_xy)) < cfg.find_fail_radius_m:
             return False  # candidates here could not be confirmed twice: move on first
         b.find_failures = 0
-    dets = [d for d in core.detect(obs, DOOR_PROMPTS) if d.score >= cfg.search_candidate_score]
-    for det in dets:  # remembered across views, whatever the reasoner makes of them
+    return bool(door_candidates(core, obs))
+
+
+def door_candidates(core: AgentCore, obs: Observation) -> list[Detection]:
+    """The grounder's door candidates in view (offered as marks when ``search_marks``); each
+    one it localizes is remembered across views, whatever the reasoner makes of it."""
+    b, cfg = core.belief, core.config
+    if cfg.search_marks:
+        b.offer, b.offer_step, b.offer_obs = offer_marks(core, obs), obs.step, obs
+        found: list[Detection] = list(b.offer.detections.values())
+    else:
+        found = core.detect(obs, DOOR_PROMPTS)
+    dets = [
+        d for d in found if d.score >= cfg.search_candidate_score and "rejected" not in d.attributes
+    ]
+    for det in dets:
         target = localize_door(det, obs, core.localization)
         if target is not None and not target.partial:
             b.remember_candidate(target, cfg.dead_end_radius_m)
-    return bool(dets)
+    return dets
 
 
 def novel_view(core: AgentCore, obs: Observation, tol_deg: float) -> bool:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from optisight.agent.base import State
+from optisight.agent.handlers.pursuit import CANDIDATE_PROMPTS
 from optisight.errors import RemoteTimeout
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.reasoning.schema import NextAction, Reply
@@ -79,7 +80,7 @@ def test_search_sweeps_in_10_degree_turns_when_nothing_is_visible(
     assert [d.reason for d in decisions] == [f"scan sweep: {k}/9" for k in range(1, 10)] * 2
     assert len(rig.reasoner.calls) == 1  # one decision point; the rest is the sweep
     assert math.isclose(abs(obs.pose.yaw_rad - NORTH), math.pi, abs_tol=1e-6)
-    assert all(prompts == DOOR_PROMPTS for _, prompts in rig.grounder.calls)
+    assert all(prompts in (DOOR_PROMPTS, CANDIDATE_PROMPTS) for _, prompts in rig.grounder.calls)
 
 
 @pytest.mark.parametrize(("every_sweep", "asks"), [(False, 1), (True, 2)])

@@ -1,0 +1,127 @@
+"""Set-of-marks pursuit, dead ends seen through, unseen obstacles and shrinking margins, on real
+MuJoCo frames with the agent's real map and planner (scripted reasoner replies)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from optisight.agent.base import State
+from optisight.agent.belief import DeadEnd
+from optisight.agent.handlers.recover import enter_recover
+from optisight.agent.handlers.scan import plan_shrinking
+from optisight.errors import PlanningError
+from optisight.perception.base import make_grounder
+from optisight.reasoning.schema import box_from_pixels
+from optisight.types import Action, Pose
+
+SINGLE = "smoke-single-obstacle-v1"  # 4 x 4 m, exit at (2.0, 4.0) north, box at (2.0, 2.0)
+NORTH = math.pi / 2
+FACING_EXIT = Pose(2.0, 0.8, NORTH)
+AT_THRESHOLD = Pose(2.0, 3.55, NORTH)
+EXIT_XY = np.array([2.0, 4.0])
+
+
+def _ask_once(world, kit, reply):
+    sim = world.sim(SINGLE, FACING_EXIT)
+    obs = sim.observe()
+    rig = kit.rig(obs, grounder=make_grounder("sim-semantic"), reasoner=kit.Reasoner([reply]))
+    return sim, obs, rig, rig.agent.act(obs, None)
+
+
+def test_the_marks_are_offered_and_the_chosen_one_is_localized(world, kit) -> None:
+    sim, obs, rig, d = _ask_once(world, kit, kit.reply(True, mark=1))
+    ((_, ctx),) = rig.reasoner.calls
+    assert [m.kind for m in ctx.marks] == ["doorway"] and ctx.marks[0].id == 1
+    assert rig.of_type("reasoner_request")[0]["marks"][0]["kind"] == "doorway"
+    assert d.next_state is State.FIND and "mark 1" in d.reason
+    pursued = rig.agent.belief.pursued
+    assert pursued is not None and np.linalg.norm(pursued.center_xy - EXIT_XY) < 0.15
+    decisions, _ = kit.run(rig, sim, obs, 6, until=lambda d: d.next_state is State.SCAN)
+    assert decisions[-1].next_state is State.SCAN
+    assert np.linalg.norm(rig.agent.belief.door.center_xy - EXIT_XY) < 0.15
+
+
+def test_a_box_without_a_mark_picks_the_overlapping_candidate(world, kit) -> None:
+    obs = world.observe(SINGLE, FACING_EXIT)
+    det = make_grounder("sim-semantic").detect(obs, ("doorway",))[0]
+    box = box_from_pixels(det.box_xyxy, (obs.intrinsics.width, obs.intrinsics.height))
+    _, _, rig, d = _ask_once(world, kit, kit.reply(True, target_box=box))
+    assert d.next_state is State.FIND
+    assert np.linalg.norm(rig.agent.belief.pursued.center_xy - EXIT_XY) < 0.15
+
+
+def test_find_ignores_a_detection_far_from_the_pursued_candidate(world, kit) -> None:
+    obs = world.observe(SINGLE, FACING_EXIT)
+    rig = kit.rig(obs, grounder=make_grounder("sim-semantic"))
+    b = rig.agent.belief
+    b.state = State.FIND
+    b.pursued = dataclasses.replace(
+        world.door(SINGLE, FACING_EXIT), center_xy=EXIT_XY + np.array([1.5, 0.0])
+    )
+    decisions = [rig.agent.act(obs, None) for _ in range(3)]
+    assert decisions[-1].next_state is State.SEARCH and b.door is None and b.pursued is None
+    assert "not confirmed" in decisions[-1].reason
+
+
+@pytest.mark.parametrize(
+    ("from_xy", "target_xy", "hidden"),
+    [
+        ((0.0, -1.0), (0.1, 2.0), True),  # seen through the opening
+        ((0.0, -1.0), (1.5, 2.0), False),  # beside it
+        ((0.0, 1.0), (0.0, 2.0), False),  # the viewer is already beyond it
+    ],
+)
+def test_what_is_seen_through_a_dead_end_lies_in_it(from_xy, target_xy, hidden) -> None:
+    dead = DeadEnd(np.zeros(2), np.array([0.0, 1.0]), "closet", width_m=0.9)
+    assert dead.hides(np.array(from_xy), np.array(target_xy)) is hidden
+
+
+def test_a_bump_where_depth_saw_free_space_closes_the_doorway(world, kit) -> None:
+    sim = world.sim(SINGLE, AT_THRESHOLD)
+    obs = sim.observe()
+    rig = kit.rig(obs)
+    b = rig.agent.belief
+    b.door, b.state = world.door(SINGLE, FACING_EXIT), State.NAVIGATE
+    rig.agent.integrate(obs)
+    d = rig.agent.act(obs, kit.collided(obs))
+    assert d.next_state is State.RECOVER and b.door is None
+    (dead,) = b.dead_ends
+    assert "glass" in dead.reason and np.linalg.norm(dead.center_xy - EXIT_XY) < 0.15
+    assert rig.of_type("unseen_obstacle") and rig.of_type("dead_end")
+    a, c = b.bumps[0]
+    mid = (a + c) / 2
+    later = sim.step(Action.tilt(-10.0)).observation  # depth sees through the pane again
+    rig.agent.integrate(later)
+    assert rig.agent.map.sample(rig.agent.map.occupied, mid)
+
+
+def test_repeated_bumps_in_a_seen_opening_close_it(world, kit) -> None:
+    obs = world.observe(SINGLE, AT_THRESHOLD)
+    core, _ = kit.core(obs, threshold_bumps=2)
+    core.belief.door = world.door(SINGLE, FACING_EXIT)
+    contact = obs.pose.xy + np.array([0.0, core.config.map.robot_radius_m + 0.05])
+    core.map.mark_obstacle(contact, 0.05)  # something the map does show (a mirror frame)
+    enter_recover(core, State.NAVIGATE, "collision", obs, kit.collided(obs))
+    assert core.belief.door is not None and not core.belief.dead_ends
+    enter_recover(core, State.NAVIGATE, "collision", obs, kit.collided(obs))
+    assert core.belief.door is None
+    assert "2 collision(s)" in core.belief.dead_ends[0].reason
+
+
+def test_scan_shrinks_the_margin_to_pass_a_narrow_gap(world, kit) -> None:
+    obs = world.observe(SINGLE, FACING_EXIT)
+    core, _ = kit.core(obs)
+    core.map.clear()
+    for x in np.arange(-8.0, 12.0, 0.05):  # across the whole map window
+        if abs(x - 2.0) > 0.4:  # an 0.8 m gap between furniture at x = 2
+            core.map.mark_obstacle((x, 2.0), 0.05)
+    start, goal = np.array([2.0, 0.8]), np.array([2.0, 3.2])
+    with pytest.raises(PlanningError):
+        core.planner.plan(start, goal, core.map)
+    plan = plan_shrinking(core, start, goal)
+    assert core.belief.margin_scale < 1.0
+    assert abs(plan.waypoints_xy[:, 0] - 2.0).max() < 0.3
