@@ -25,12 +25,16 @@ class DeadEnd:
         normal_xy: The normal it was approached along (pointing away from the start room).
         reason: Why it is a dead end.
         width_m: Its clear width, metres.
+        enclosed_m2: Area of the enclosed region seen beyond it (0: closed, not enclosed).
+        door: The target it was (kept to go back to it when nothing else is left).
     """
 
     center_xy: np.ndarray
     normal_xy: np.ndarray
     reason: str
     width_m: float = 0.0
+    enclosed_m2: float = 0.0
+    door: DoorTarget | None = None
 
     def hides(self, from_xy: np.ndarray, target_xy: np.ndarray) -> bool:
         """Whether the line of sight from ``from_xy`` to ``target_xy`` passes through this
@@ -90,6 +94,8 @@ class Belief:
             success), or ``None``.
         pursued: The candidate the reasoner chose (localized when it was chosen), which Find
             localizes again, or ``None`` (Find takes the best detection).
+        find_box: The pixel box of a target the reasoner saw where perception proposed
+            nothing; Find then only considers detections centred inside it, or ``None``.
         offer: The marks offered with the pending or last reasoner request, or ``None`` ...
         offer_step: ... the observation step they were proposed on ...
         offer_obs: ... and that observation (a chosen mark is localized on it).
@@ -98,9 +104,11 @@ class Belief:
         unlocalized_scans: Scans in a row that did not re-localize the target.
         relocalized_at_step: The observation step of the last re-localization attempt.
         tried: Candidate doorways already pursued (world threshold centres).
-        surveyed: Search has made its first full turn.
-        picks: Doorways the reasoner chose during that turn, with the free depth seen beyond
-            each (metres), ranked after it.
+        accepted_dead_end: A dead end taken back as the target when nothing else was left
+            (claimed without a second check), or ``None``.
+        looked_before_commit: The agent has looked around for other doorways before its first
+            commitment ...
+        look_turns_left: ... and has this many turns of that look left.
         threshold_hits: Target threshold centres (world) of the collisions in a target's
             opening.
     """
@@ -137,6 +145,7 @@ class Belief:
     candidates: list[DoorTarget] = field(default_factory=list)
     looked_around_at: DoorTarget | None = None
     pursued: DoorTarget | None = None
+    find_box: tuple[float, float, float, float] | None = None
     offer: MarkedCandidates | None = None
     offer_step: int | None = None
     offer_obs: Observation | None = None
@@ -145,8 +154,9 @@ class Belief:
     relocalized_at_step: int = -10
     tried: list[np.ndarray] = field(default_factory=list)
     threshold_hits: list[np.ndarray] = field(default_factory=list)
-    surveyed: bool = False
-    picks: list[tuple[DoorTarget, float]] = field(default_factory=list)
+    accepted_dead_end: DoorTarget | None = None
+    looked_before_commit: bool = False
+    look_turns_left: int = 0
 
     def remember_candidate(self, door: DoorTarget, radius_m: float) -> None:
         """Keep ``door`` among the candidates unless one lies within ``radius_m`` of it."""

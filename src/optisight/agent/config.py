@@ -35,9 +35,11 @@ class AgentConfig:
         search_ask_every_sweep: Ask the reasoner again after every sweep even when nothing
             was flagged (the paper's schedule; more requests). ``None`` (default): when the
             reasoner is a VLM.
-        survey_first: Search's first full turn only collects the reasoner's choices, which
-            are then ranked (most free depth beyond first); ``None`` (default): when the
-            reasoner is not a VLM (a VLM judges each view as it comes, the paper's schedule).
+        look_before_commit: When Find localizes the first target while no other doorway is
+            known, look around once in ``dead_end_look_turns`` turns of
+            ``dead_end_look_turn_deg`` (remembering every doorway in view) before driving to it:
+            a dead end can only be recognised, and left for another doorway, when another one
+            is known.
         search_marks: Offer the grounder's candidates to the reasoner as numbered marks
             (set-of-marks) and pursue the mark it chooses.
         max_marks: At most this many marks per image.
@@ -166,7 +168,7 @@ class AgentConfig:
     search_turn_interval_s: float = 0.3
     search_left_first: bool = True
     search_ask_every_sweep: bool | None = None
-    survey_first: bool | None = None
+    look_before_commit: bool = True
     search_marks: bool = True
     max_marks: int = 6
     mark_box_iou: float = 0.3

@@ -29,7 +29,7 @@ from optisight.geometry.camera import invert_transform, project, transform_point
 from optisight.reasoning.base import ReasonerContext
 from optisight.reasoning.prompts import DEFAULT_ALLOWED_ACTIONS, canonical_state
 from optisight.reasoning.schema import NextAction, Reply, box_from_pixels
-from optisight.types import Mark, Observation, OpeningTruth
+from optisight.types import Mark, Observation, OpeningTruth, SemanticClass
 
 ORACLE_LABEL = "ORACLE (ground truth, not a VLM)"
 """The prefix of every oracle reply's reasoning."""
@@ -102,17 +102,26 @@ def _quad_samples(corners_world: np.ndarray, grid: int) -> np.ndarray:
 def opening_view(
     observation: Observation, opening: OpeningTruth, grid: int = 9, tolerance_m: float = 0.08
 ) -> OpeningView:
-    """Where ``opening`` appears in ``observation`` (ground truth; see the module doc)."""
-    T_camera_world = invert_transform(observation.T_world_camera)
+    """Where ``opening`` appears in ``observation`` (ground truth; see the module doc).
+
+    The projection uses the true camera pose when the ground truth carries it (the observation's
+    own pose is the odometry estimate). A sample counts as occluded only where the depth image
+    holds a valid reading in front of it that is not glass: an invalid reading (beyond the
+    sensor's range, a shadow band) says nothing, and a transparent pane hides nothing.
+    """
+    gt = observation.ground_truth
+    T_true = gt.T_world_camera_true if gt is not None else None
+    T_camera_world = invert_transform(observation.T_world_camera if T_true is None else T_true)
     p_cam = transform_points(T_camera_world, _quad_samples(opening.corners_world, grid))
     uv, behind = project(observation.intrinsics, p_cam)
     k = observation.intrinsics
     col, row = np.round(uv[:, 0]).astype(int), np.round(uv[:, 1]).astype(int)
     in_view = ~behind & (col >= 0) & (col < k.width) & (row >= 0) & (row < k.height)
-    depth = np.full(len(uv), -np.inf)
+    depth = np.full(len(uv), np.inf)
     depth[in_view] = observation.depth_m[row[in_view], col[in_view]]
-    depth = np.where(np.isnan(depth), -np.inf, depth)
-    unoccluded = in_view & (depth >= p_cam[:, 2] - tolerance_m)
+    invalid = ~np.isfinite(depth) & ~np.isposinf(depth) | (depth <= 0)
+    see_through = invalid | _transparent(observation, row, col, in_view)
+    unoccluded = in_view & (see_through | (depth >= p_cam[:, 2] - tolerance_m))
     vis = uv[unoccluded]
     box = None
     if len(vis):
@@ -125,6 +134,20 @@ def opening_view(
     centre = transform_points(T_camera_world, np.mean(opening.corners_world, axis=0)[None])[0]
     bearing = math.degrees(math.atan2(-centre[0], centre[2]))
     return OpeningView(vis, box, bearing, float(np.linalg.norm(centre)))
+
+
+def _transparent(
+    observation: Observation, row: np.ndarray, col: np.ndarray, in_view: np.ndarray
+) -> np.ndarray:
+    """Whether each in-view pixel shows glass (by the ground-truth segmentation)."""
+    out = np.zeros(len(row), dtype=bool)
+    gt = observation.ground_truth
+    if gt is None or not in_view.any():
+        return out
+    ids = gt.instance_ids[row[in_view], col[in_view]]
+    glass = {i for i, info in gt.instances.items() if info.semantic_class is SemanticClass.GLASS}
+    out[in_view] = np.isin(ids, list(glass)) if glass else False
+    return out
 
 
 def exit_opening(observation: Observation) -> OpeningTruth:

@@ -3,18 +3,21 @@
 An open closet, an ensuite bathroom or a balcony is a doorway too; driving through it and
 stopping 0.5 m past its threshold is a false success claim. When the agent believes it is past
 the target's threshold and its map shows less than ``dead_end_ahead_m`` of free space ahead
-along the door normal, and it has localized at least two distinct doorways (a dead end is
-only rejected in favour of another candidate; a single opening is the best there is), it
-looks around once (``dead_end_look_turns`` turns) and then asks its
+along the door normal, it looks around once (``dead_end_look_turns`` turns) and then asks its
 own map whether the region it stands in beyond the threshold is enclosed
 (:func:`optisight.mapping.enclosure.region_beyond`). An enclosed region is a dead end: the
 doorway is remembered with the reason, the target is dropped and Search starts again; Find
-rejects any later target at a remembered dead end, seen from either side.
+rejects any later target at a remembered dead end, seen from either side. An enclosed region
+is only evidence against a doorway while another may exist: when Search has run out of
+candidates and exploration legs, the agent goes back through the largest enclosed region's
+doorway and claims it (:func:`fallback_dead_end`); a single opening is the best there is.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from optisight.agent.base import Decision, State
 from optisight.agent.belief import DeadEnd
@@ -28,8 +31,11 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
     """A look-around or a dead-end decision, or ``None`` when success may be claimed."""
     b, cfg = core.belief, core.config
     door = b.door
-    if not cfg.dead_end_check or door is None or len(b.candidates) < 2:
-        return None  # with a single doorway in sight, an enclosed space is no evidence
+    if not cfg.dead_end_check or door is None:
+        return None
+    taken = b.accepted_dead_end
+    if taken is not None and _distance_m(taken.center_xy, door.center_xy) < cfg.dead_end_radius_m:
+        return None  # taken back when nothing else was left
     if b.looked_around_at is not door:
         heading = float(math.atan2(door.normal_xy[1], door.normal_xy[0]))
         ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)
@@ -52,19 +58,33 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
             "frontier_cells": region.frontier_cells,
         }
     )
-    if not region.enclosed:
+    footprint_m2 = math.pi * cfg.map.robot_radius_m**2
+    if region.area_m2 < footprint_m2:  # no free cell where the robot believes it stands
+        reason = "no free space beyond the threshold (a wall, not an opening)"
+    elif not region.enclosed:
         return None
-    reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
-    remember_dead_end(core, door, reason, obs.step)
+    else:
+        reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
+    remember_dead_end(core, door, reason, obs.step, region.area_m2 if region.enclosed else 0.0)
     b.door, b.plan, core.follower = None, None, None
     b.turned_deg, b.ask_on_arrival = 0.0, True
     return core.goto(state, State.SEARCH, f"dead end: {reason}; look for another doorway")
 
 
-def remember_dead_end(core: AgentCore, door: DoorTarget, reason: str, step: int) -> None:
-    """Remember ``door`` as a dead end with ``reason`` (and trace it)."""
+def remember_dead_end(
+    core: AgentCore, door: DoorTarget, reason: str, step: int, enclosed_m2: float = 0.0
+) -> None:
+    """Remember ``door`` as a dead end with ``reason`` (and trace it); ``enclosed_m2`` is the
+    area of the enclosed region beyond it (0 for a closed doorway)."""
     core.belief.dead_ends.append(
-        DeadEnd(door.center_xy.copy(), door.normal_xy.copy(), reason, float(door.width_m))
+        DeadEnd(
+            door.center_xy.copy(),
+            door.normal_xy.copy(),
+            reason,
+            float(door.width_m),
+            float(enclosed_m2),
+            door,
+        )
     )
     core.emit(
         {
@@ -75,3 +95,21 @@ def remember_dead_end(core: AgentCore, door: DoorTarget, reason: str, step: int)
             "reason": reason,
         }
     )
+
+
+def fallback_dead_end(core: AgentCore) -> DoorTarget | None:
+    """The doorway of the largest enclosed region found, taken back as the target once nothing
+    else is left (it is then claimed without a second check), or ``None``."""
+    b = core.belief
+    enclosed = [d for d in b.dead_ends if d.enclosed_m2 > 0 and d.door is not None]
+    if not enclosed:
+        return None
+    best = max(enclosed, key=lambda d: d.enclosed_m2)
+    b.dead_ends.remove(best)
+    b.accepted_dead_end = best.door
+    core.emit({"type": "dead_end_fallback", "center_xy": [float(v) for v in best.center_xy]})
+    return best.door
+
+
+def _distance_m(a: np.ndarray, c: np.ndarray) -> float:
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(c)))

@@ -50,16 +50,18 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
             b.find_failures += 1
             b.find_fail_xy = obs.pose.xy
             return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
-        b.door, b.pursued, b.unlocalized_scans = door, None, 0
+        b.door, b.pursued, b.find_box, b.unlocalized_scans = door, None, None, 0
         b.relocalized_at_step = obs.step
         b.remember_candidate(door, cfg.dead_end_radius_m)
         b.tried.append(door.center_xy.copy())
         core.emit({"type": "door_target", "passes": passes, **door_dict(door)})
         b.turned_deg, b.find_failures = 0.0, 0
+        if cfg.look_before_commit and not b.looked_before_commit and len(b.candidates) < 2:
+            b.looked_before_commit, b.look_turns_left = True, cfg.dead_end_look_turns
         return core.goto(F, State.SCAN, "target localized in 3D")
     if b.find_pass >= cfg.find_passes:
         b.reset_find()
-        b.pursued = None
+        b.pursued, b.find_box = None, None
         b.find_failures += 1
         b.find_fail_xy = obs.pose.xy
         return core.goto(F, State.SEARCH, "target not confirmed; back to Search")

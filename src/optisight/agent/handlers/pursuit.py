@@ -73,14 +73,23 @@ def chosen_detection(
 
 
 def pursued_from(core: AgentCore, obs: Observation, reply: Reply) -> DoorTarget | None:
-    """The 3D candidate a reply chose (its mark or box among the offered detections)."""
+    """The 3D candidate a reply chose (its mark or box among the offered detections); a box
+    that no offered detection matches is kept for Find (:attr:`Belief.find_box`)."""
     b, cfg = core.belief, core.config
     size = (obs.intrinsics.width, obs.intrinsics.height)
     det = chosen_detection(b.offer, reply, size, cfg.mark_box_iou)
+    b.find_box = None
     if det is None:
+        if reply.target_box is not None:
+            b.find_box = box_to_pixels(reply.target_box, size)
         return None
     # The offer was made on the asked view: localize on that pose (the reply may arrive later).
     return localize_door(det, b.offer_obs or obs, core.localization)
+
+
+def _centre_inside(box: Sequence[float], outer: Sequence[float]) -> bool:
+    u, v = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
+    return outer[0] <= u <= outer[2] and outer[1] <= v <= outer[3]
 
 
 def box_iou(a: Sequence[float], c: Sequence[float]) -> float:
@@ -126,6 +135,8 @@ def pick_for_find(
     """
     b, cfg = core.belief, core.config
     if b.pursued is None:
+        if b.find_box is not None:  # the reasoner saw it there; perception proposed nothing
+            dets = [d for d in dets if _centre_inside(d.box_xyxy, b.find_box)]
         for det in dets:
             target = localize_door(det, obs, core.localization)
             if target is None or target.partial:
@@ -173,3 +184,22 @@ def relocalize(core: AgentCore, obs: Observation) -> bool:
         }
     )
     return True
+
+
+def door_candidates(core: AgentCore, obs: Observation) -> list[Detection]:
+    """The grounder's door candidates in view (offered as marks when ``search_marks``); each
+    one it localizes is remembered across views, whatever the reasoner makes of it."""
+    b, cfg = core.belief, core.config
+    if cfg.search_marks:
+        b.offer, b.offer_step, b.offer_obs = offer_marks(core, obs), obs.step, obs
+        found: list[Detection] = list(b.offer.detections.values())
+    else:
+        found = core.detect(obs, DOOR_PROMPTS)
+    dets = [
+        d for d in found if d.score >= cfg.search_candidate_score and "rejected" not in d.attributes
+    ]
+    for det in dets:
+        target = localize_door(det, obs, core.localization)
+        if target is not None and not target.partial:
+            b.remember_candidate(target, cfg.dead_end_radius_m)
+    return dets

@@ -11,7 +11,7 @@ from optisight.agent.base import Decision, State
 from optisight.agent.belief import route_signature, signed_distance_past
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.navigate import path_still_clear
-from optisight.agent.handlers.pursuit import relocalize
+from optisight.agent.handlers.pursuit import door_candidates, relocalize
 from optisight.agent.handlers.recover import enter_recover
 from optisight.errors import PlanningError
 from optisight.geometry.camera import wrap_angle
@@ -25,6 +25,11 @@ C = State.SCAN
 def handle_scan(core: AgentCore, obs: Observation) -> Decision:
     """Tilt down, then plan and hand the route to Navigate."""
     b, cfg = core.belief, core.config
+    if b.look_turns_left > 0 and not core.is_tilted_from(obs, 0.0):
+        door_candidates(core, obs)  # remembered: the dead-end check needs another doorway
+        b.look_turns_left -= 1
+        turn = Action.turn(cfg.dead_end_look_turn_deg)
+        return core.act(C, C, turn, "look around for other doorways before committing")
     if b.door is not None and obs.step - b.relocalized_at_step > 1:  # once per Scan visit
         b.relocalized_at_step = obs.step
         if relocalize(core, obs):

@@ -8,16 +8,13 @@ import math
 import numpy as np
 
 from optisight.agent.base import Decision, State
-from optisight.agent.belief import Belief
 from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.dead_end import fallback_dead_end
 from optisight.agent.handlers.explore import start_frontier_leg, step_frontier_leg
-from optisight.agent.handlers.pursuit import offer_marks, pursued_from
+from optisight.agent.handlers.pursuit import door_candidates, pursued_from
 from optisight.geometry.camera import wrap_angle
-from optisight.perception.base import DOOR_PROMPTS
-from optisight.perception.door_target import DoorTarget
-from optisight.perception.localization import localize_door
 from optisight.reasoning.schema import NextAction, Reply
-from optisight.types import Action, ActionKind, Detection, Observation
+from optisight.types import Action, ActionKind, Observation
 
 S = State.SEARCH
 
@@ -59,14 +56,9 @@ def _follow_reply(core: AgentCore, obs: Observation, reply: Reply) -> Decision:
     if reply.target_visible or reply.next_action is NextAction.APPROACH_TARGET:
         asked_yaw = obs.pose.yaw_rad if b.request_yaw_rad is None else b.request_yaw_rad
         back = wrap_angle(asked_yaw - obs.pose.yaw_rad)
-        pick = pursued_from(core, obs, reply)
-        if surveying(core):  # remember the choice, rank the choices after the full turn
-            if pick is not None:
-                b.picks.append((pick, _mark_fact(b, reply.mark, "depth_beyond_m")))
-            return _sweep_on(core)
         b.sweep_turns_left = 0
         b.reset_find()
-        b.pursued = pick
+        b.pursued = pursued_from(core, obs, reply)
         if abs(math.degrees(back)) > 1.0:  # the reply is about an earlier view
             b.pending.append((Action.turn(math.degrees(back)), "turn back to the view"))
         mark = f"mark {reply.mark}" if reply.mark is not None else "no mark"
@@ -102,50 +94,26 @@ def _sweep_on(core: AgentCore) -> Decision:
     return sweep_turn(core)
 
 
-def surveying(core: AgentCore) -> bool:
-    """Whether Search is in its first full turn and only collects the reasoner's choices
-    (``survey_first``; by default when the reasoner is not a VLM: without one, a doorway can
-    only be ranked against the others once all are seen)."""
-    survey = core.config.survey_first
-    if survey is None:
-        survey = not core.reasoner.uses_vlm
-    return survey and not core.belief.surveyed
-
-
-def _mark_fact(b: Belief, mark_id: int | None, key: str) -> float:
-    for m in b.offer.marks if b.offer is not None else ():
-        if m.id == mark_id:
-            value = m.facts.get(key, 0.0)
-            return float(value) if isinstance(value, (int, float)) else 0.0
-    return 0.0
-
-
 def after_full_turn(core: AgentCore, obs: Observation) -> Decision:
-    """A full turn without a target: pursue the best choice or remembered doorway, or explore."""
-    core.belief.surveyed = True
+    """A full turn without a target: pursue a remembered doorway, or explore."""
     return revisit_candidate(core, obs) or explore(core, obs)
 
 
 def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
-    """Face the best doorway not yet tried nor known as a dead end and localize it again
-    (Find): the reasoner's choices first (most free depth beyond first), then the nearest
-    remembered candidate."""
+    """Face the nearest remembered doorway that is neither a known dead end nor already tried,
+    and localize it again (Find)."""
     b, cfg = core.belief, core.config
-
-    def open_(c: DoorTarget) -> bool:
+    best, best_d = None, math.inf
+    for c in b.candidates:
         if b.dead_end_near(c.center_xy, cfg.dead_end_radius_m, obs.pose.xy) is not None:
-            return False
-        return all(float(np.linalg.norm(c.center_xy - t)) >= cfg.pursue_radius_m for t in b.tried)
-
-    picks = sorted((p for p in b.picks if open_(p[0])), key=lambda p: -p[1])
-    near = sorted(
-        (c for c in b.candidates if open_(c)),
-        key=lambda c: float(np.linalg.norm(c.center_xy - obs.pose.xy)),
-    )
-    best = picks[0][0] if picks else (near[0] if near else None)
+            continue
+        if any(float(np.linalg.norm(c.center_xy - t)) < cfg.pursue_radius_m for t in b.tried):
+            continue
+        d = float(np.linalg.norm(c.center_xy - obs.pose.xy))
+        if d < best_d:
+            best, best_d = c, d
     if best is None:
         return None
-    best_d = float(np.linalg.norm(best.center_xy - obs.pose.xy))
     b.tried.append(best.center_xy.copy())
     b.pursued, b.turned_deg, b.sweep_turns_left = best, 0.0, 0
     b.reset_find()
@@ -175,6 +143,11 @@ def explore(core: AgentCore, obs: Observation) -> Decision:
     """
     b, cfg = core.belief, core.config
     if b.explore_legs >= cfg.max_explore_legs:
+        door = fallback_dead_end(core)
+        if door is not None:  # nothing else left: the largest enclosed space it is
+            b.door, b.plan = door, None
+            why = f"no other exit after {b.explore_legs} legs: back to the largest dead end"
+            return core.goto(S, State.SCAN, why)
         reason = f"no exit found after {b.explore_legs} exploration legs"
         return core.act(S, State.DONE, Action.stop(), reason, done=True)
     b.explore_legs += 1
@@ -235,25 +208,6 @@ def at_decision_point(core: AgentCore, obs: Observation) -> bool:
             return False  # candidates here could not be confirmed twice: move on first
         b.find_failures = 0
     return bool(door_candidates(core, obs))
-
-
-def door_candidates(core: AgentCore, obs: Observation) -> list[Detection]:
-    """The grounder's door candidates in view (offered as marks when ``search_marks``); each
-    one it localizes is remembered across views, whatever the reasoner makes of it."""
-    b, cfg = core.belief, core.config
-    if cfg.search_marks:
-        b.offer, b.offer_step, b.offer_obs = offer_marks(core, obs), obs.step, obs
-        found: list[Detection] = list(b.offer.detections.values())
-    else:
-        found = core.detect(obs, DOOR_PROMPTS)
-    dets = [
-        d for d in found if d.score >= cfg.search_candidate_score and "rejected" not in d.attributes
-    ]
-    for det in dets:
-        target = localize_door(det, obs, core.localization)
-        if target is not None and not target.partial:
-            b.remember_candidate(target, cfg.dead_end_radius_m)
-    return dets
 
 
 def novel_view(core: AgentCore, obs: Observation, tol_deg: float) -> bool:
