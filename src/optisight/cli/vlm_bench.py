@@ -19,8 +19,9 @@ from optisight.cli.conventions import add_progress_option
 from optisight.cli.options import add_token_option
 from optisight.errors import ConfigError
 from optisight.reasoning.base import reasoner_names
+from optisight.sim.sensors.config import PROFILES
 
-DEFAULT_SUITES = "paper24,smoke"
+DEFAULT_SUITES = "house24,paper24"
 
 
 def register(subparsers: Any) -> None:
@@ -58,7 +59,15 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--suites",
         default=DEFAULT_SUITES,
-        help=f"source suites, comma separated (default {DEFAULT_SUITES})",
+        help=f"source suites, comma separated (default {DEFAULT_SUITES}; the frames are split "
+        "evenly between them)",
+    )
+    p.add_argument(
+        "--sensors",
+        choices=PROFILES,
+        default=None,
+        help="sensor profile of every frame (default: each suite's own: house24 realistic, "
+        "paper24 ideal)",
     )
     p.add_argument("--seeds", default="0,1,2", help="scenario seeds, comma separated")
     p.add_argument("--frames", type=int, default=600, help="frames to sample (0 = all)")
@@ -87,6 +96,7 @@ def _bench_config(args: argparse.Namespace) -> Any:
         width=args.width,
         height=args.height,
         seed=args.seed,
+        sensors=args.sensors,
     )
 
 

@@ -6,8 +6,9 @@ questions, per question / category / tag, parse failures, errors, latency p50/p9
 
 :func:`export_dataset` writes the frames as an image-folder dataset: ``images/<frame_id>.png``
 (the image with its marks drawn, as the ``openai`` reasoner sends it) and ``metadata.jsonl``
-(one line per image: ``file_name``, the marks with their facts, the truth, the tags and the
-exact prompt), loadable with ``datasets.load_dataset("imagefolder", data_dir=DIR)``.
+(one line per image: ``file_name``, the suite, scenario id, category, seed and sensor profile,
+the number of marks and the marks with their facts, the truth, the tags and the exact prompt),
+loadable with ``datasets.load_dataset("imagefolder", data_dir=DIR)``.
 """
 
 from __future__ import annotations
@@ -48,14 +49,14 @@ def frame_context(frame: BenchFrame) -> ReasonerContext:
 
 def _ask(reasoner: Reasoner, frame: BenchFrame) -> FrameResult:
     meta = frame.metadata()
-    truth = meta["truth"]
+    where = {"suite": meta["suite"], "category": meta["category"]}
+    args = (meta["frame_id"], frame.tags, meta["truth"], len(frame.marks))
     try:
         reply = reasoner.ask(BENCH_STATE, frame.observation, frame_context(frame))
     except Exception as exc:  # a benchmark counts every failure; one frame never ends the run
         log.warning("frame %s: %s: %s", meta["frame_id"], type(exc).__name__, exc)
-        error = f"{type(exc).__name__}: {exc}"
-        return score_frame(meta["frame_id"], frame.tags, truth, len(frame.marks), None, error)
-    return score_frame(meta["frame_id"], frame.tags, truth, len(frame.marks), reply)
+        return score_frame(*args, None, f"{type(exc).__name__}: {exc}", **where)
+    return score_frame(*args, reply, **where)
 
 
 def run_bench(

@@ -6,6 +6,10 @@ the exit, or none? — frames with at least one mark) and ``turn`` (which way to
 ``next_action``, ``turn_back`` counts as right when the exit lies at least 120 deg away, any
 other command is wrong). A frame whose request failed (an error) or whose reply was not
 understood (``parse_ok=False``) scores every question wrong; both are counted, never dropped.
+
+The summary splits the accuracy by suite (and, within each suite, by scenario category) and
+reports the frames with at least :data:`SEVERAL_MARKS` marks on their own (``several_marks``),
+where choosing the right mark is a real choice.
 """
 
 from __future__ import annotations
@@ -25,6 +29,9 @@ QUESTIONS: tuple[str, ...] = ("visible", "mark", "turn")
 TURN_BACK_MIN_DEG = 120.0
 """``turn_back`` is a right answer when the exit lies at least this far from the axis."""
 
+SEVERAL_MARKS = 2
+"""Frames with at least this many marks are summarized on their own (``several_marks``)."""
+
 
 @dataclass(frozen=True)
 class FrameResult:
@@ -40,6 +47,9 @@ class FrameResult:
         tokens_in: Prompt tokens reported, if any.
         tokens_out: Completion tokens reported, if any.
         answer: The reply's answers (visible, mark, next_action).
+        suite: The suite the frame comes from.
+        category: The scenario category of the frame.
+        n_marks: How many marks the frame carries.
     """
 
     frame_id: str
@@ -51,11 +61,17 @@ class FrameResult:
     tokens_in: int | None
     tokens_out: int | None
     answer: Mapping[str, Any]
+    suite: str = ""
+    category: str = ""
+    n_marks: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {
             "frame_id": self.frame_id,
+            "suite": self.suite,
+            "category": self.category,
+            "n_marks": self.n_marks,
             "groups": list(self.groups),
             "correct": dict(self.correct),
             "parse_ok": self.parse_ok,
@@ -88,8 +104,22 @@ def score_frame(
     n_marks: int,
     reply: Reply | None,
     error: str | None = None,
+    *,
+    suite: str = "",
+    category: str = "",
 ) -> FrameResult:
-    """Score one reply (``None`` with ``error`` when the request failed) against ``truth``."""
+    """Score one reply (``None`` with ``error`` when the request failed) against ``truth``.
+
+    Args:
+        frame_id: The frame.
+        groups: The category and tags it counts under.
+        truth: Its ``truth`` metadata (``visible``, ``mark``, ``turn``, ``bearing_left_deg``).
+        n_marks: How many marks it carries (``mark`` is asked when there is one at least).
+        reply: The reasoner's reply, or ``None`` when the request failed.
+        error: Why the request failed.
+        suite: The suite it comes from (for the per-suite split).
+        category: Its scenario category (for the per-suite split).
+    """
     asked = ["visible"] + (["mark"] if n_marks else []) + ([] if truth["visible"] else ["turn"])
     usable = reply is not None and reply.parse_ok and reply.error is None
     correct: dict[str, bool] = {}
@@ -120,6 +150,9 @@ def score_frame(
         tokens_in=reply.tokens_in if reply is not None else None,
         tokens_out=reply.tokens_out if reply is not None else None,
         answer=answer,
+        suite=suite,
+        category=category,
+        n_marks=n_marks,
     )
 
 
@@ -132,8 +165,42 @@ def _accuracy(values: Iterable[bool]) -> dict[str, Any]:
     }
 
 
+def _breakdown(results: Sequence[FrameResult]) -> dict[str, Any]:
+    """Frames, accuracy over all their questions (``n`` questions), accuracy per question."""
+    return {
+        "frames": len(results),
+        **_accuracy(ok for r in results for ok in r.correct.values()),
+        "questions": {
+            q: _accuracy(ok for r in results for k, ok in r.correct.items() if k == q)
+            for q in QUESTIONS
+        },
+    }
+
+
+def _by_suite(results: Sequence[FrameResult]) -> dict[str, Any]:
+    """Per suite: the breakdown, and the breakdown per scenario category within it."""
+    suites: dict[str, list[FrameResult]] = defaultdict(list)
+    for r in results:
+        suites[r.suite].append(r)
+    out: dict[str, Any] = {}
+    for suite, rs in sorted(suites.items()):
+        categories: dict[str, list[FrameResult]] = defaultdict(list)
+        for r in rs:
+            categories[r.category].append(r)
+        out[suite] = {
+            **_breakdown(rs),
+            "categories": {c: _breakdown(v) for c, v in sorted(categories.items())},
+        }
+    return out
+
+
 def summarize(results: Sequence[FrameResult]) -> dict[str, Any]:
-    """The summary: top-level ``accuracy`` over all questions asked, then the breakdowns."""
+    """The summary: top-level ``accuracy`` over all questions asked, then the breakdowns.
+
+    Besides the overall figures it holds ``suites`` (per suite and, inside, per category:
+    ``frames``, ``accuracy``, ``questions``) and ``several_marks`` (the same over the frames
+    with at least :data:`SEVERAL_MARKS` marks).
+    """
     all_answers = [ok for r in results for ok in r.correct.values()]
     per_group: dict[str, dict[str, list[bool]]] = defaultdict(lambda: defaultdict(list))
     for r in results:
@@ -157,6 +224,11 @@ def summarize(results: Sequence[FrameResult]) -> dict[str, Any]:
         "groups": {
             g: {q: _accuracy(v) for q, v in sorted(qs.items())}
             for g, qs in sorted(per_group.items())
+        },
+        "suites": _by_suite(results),
+        "several_marks": {
+            "min_marks": SEVERAL_MARKS,
+            **_breakdown([r for r in results if r.n_marks >= SEVERAL_MARKS]),
         },
         "parse_failures": parse_failures,
         "parse_failure_rate": round(parse_failures / n, 4) if n else None,
@@ -205,4 +277,26 @@ def markdown_table(summary: Mapping[str, Any], title: str) -> str:
     for g, qs in summary["groups"].items():
         cells = " | ".join(_cell(qs.get(q)) for q in QUESTIONS)
         lines.append(f"| {g} | {cells} | {_cell(qs.get('all'))} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join([*lines, *_suite_lines(summary)]) + "\n"
+
+
+def _row(name: str, part: Mapping[str, Any]) -> str:
+    cells = " | ".join(_cell(part["questions"][q]) for q in QUESTIONS)
+    return f"| {name} | {part['frames']} | {cells} | {_cell(part)} |"
+
+
+def _suite_lines(summary: Mapping[str, Any]) -> list[str]:
+    """The per-suite (and per suite and category) table and the several-marks row."""
+    several = summary["several_marks"]
+    lines = [
+        "",
+        f"## Per suite and category; frames with >= {several['min_marks']} marks",
+        "",
+        "| suite / category | frames | " + " | ".join(QUESTIONS) + " | all |",
+        "|---|---|" + "---|" * (len(QUESTIONS) + 1),
+    ]
+    for suite, part in summary["suites"].items():
+        lines.append(_row(f"**{suite}**", part))
+        lines.extend(_row(f"{suite} / {c}", v) for c, v in part["categories"].items())
+    lines.append(_row(f"**>= {several['min_marks']} marks**", several))
+    return lines
