@@ -229,26 +229,45 @@ def frame_specs(config: BenchConfig) -> list[FrameSpec]:
     return specs
 
 
+class _Simulators:
+    """One simulator per sensor profile, rebuilt when the scenario changes."""
+
+    def __init__(self, config: BenchConfig) -> None:
+        self.config = config
+        self._sims: dict[str, MujocoSimulator] = {}
+
+    def render(self, spec: FrameSpec, profile: str) -> Observation:
+        """Render the view of ``spec`` with the sensor profile ``profile``."""
+        sim = self._sims.get(profile)
+        if sim is None or sim.scenario.id != spec.scenario.id:
+            if sim is not None:
+                sim.close()
+            sim_config = SimConfig(
+                width=self.config.width, height=self.config.height, sensors=profile
+            )
+            sim = self._sims[profile] = MujocoSimulator(spec.scenario, sim_config)
+        obs, _ = sim.reset(seed=spec.seed, options={"start_pose": spec.pose})
+        return obs
+
+    def close(self) -> None:
+        for sim in self._sims.values():
+            sim.close()
+        self._sims.clear()
+
+
 def render_frames(config: BenchConfig) -> Iterator[BenchFrame]:
-    """Render every frame of :func:`frame_specs` (one simulator per scenario)."""
-    sim: MujocoSimulator | None = None
+    """Render every frame of :func:`frame_specs` (one simulator per scenario and profile).
+
+    A frame not rendered with the exact ``ideal`` profile is rendered a second time with it,
+    for its truth and marks (:func:`~optisight.evaluation.vlm_bench.labels.marks_and_truth`).
+    """
+    sims = _Simulators(config)
     try:
         for spec in frame_specs(config):
-            if (
-                sim is None
-                or sim.scenario.id != spec.scenario.id
-                or sim.config.sensors.name != spec.sensor_profile
-            ):
-                if sim is not None:
-                    sim.close()
-                sim_config = SimConfig(
-                    width=config.width, height=config.height, sensors=spec.sensor_profile
-                )
-                sim = MujocoSimulator(spec.scenario, sim_config)
-            obs, _ = sim.reset(seed=spec.seed, options={"start_pose": spec.pose})
-            marks, truth, tags = marks_and_truth(obs)
+            obs = sims.render(spec, spec.sensor_profile)
+            exact = None if spec.sensor_profile == "ideal" else sims.render(spec, "ideal")
+            marks, truth, tags = marks_and_truth(obs, exact)
             tags = (*tags, spec.scenario.category.value)
             yield BenchFrame(spec, obs, marks, truth, tags)
     finally:
-        if sim is not None:
-            sim.close()
+        sims.close()

@@ -4,9 +4,13 @@ Marks are what an open-vocabulary door detector would propose: every door-like o
 (doorways, closet doors, door paintings, mirrors, windows) becomes a mark of kind ``opening``
 (unclassified: telling them apart is the reasoner's job), numbered left to right, with facts
 measured from the frame's depth image only (:func:`optisight.perception.candidates.depth_facts`).
-The truth comes from the simulator's ground truth (:func:`optisight.reasoning.oracle.opening_view`,
-which tests occlusion against the frame's depth image, so under the ``realistic`` profile an
-opening counts as seen where the sensor's depth confirms it).
+The truth comes from the simulator's ground truth (:func:`optisight.reasoning.oracle.opening_view`)
+tested for occlusion against an exact depth image: the frame's own under the ``ideal`` profile,
+else that of an ``ideal`` render of the same view (a ``realistic`` depth image reads 0 beyond
+6 m, in shadow bands and at grazing angles, which would hide a far exit that the colour image
+shows). Marks are placed from the same exact view; their depth facts are measured on the
+frame's own depth image (what the robot's sensor reads). As in every ``ideal`` render, a glass
+pane occludes what lies behind it.
 
 Tags name what makes a frame hard:
 
@@ -128,17 +132,25 @@ def _proposals(obs: Observation, exit_view: OpeningView) -> list[tuple[OpeningTr
     return found
 
 
-def marks_and_truth(obs: Observation) -> tuple[tuple[Mark, ...], Truth, tuple[str, ...]]:
+def marks_and_truth(
+    obs: Observation, exact: Observation | None = None
+) -> tuple[tuple[Mark, ...], Truth, tuple[str, ...]]:
     """Door-like proposals in view (as marks), the exit's truth, and the tags (module doc).
 
+    Args:
+        obs: The frame as the reasoner gets it (mark facts are measured on its depth).
+        exact: An ``ideal`` render of the same view (occlusion is tested on its depth); ``None``
+            when ``obs`` is one.
+
     Raises:
-        ConfigError: The observation carries no ground truth.
+        ConfigError: An observation carries no ground truth.
     """
-    gt = obs.ground_truth
-    if gt is None:
+    exact = obs if exact is None else exact
+    gt = exact.ground_truth
+    if gt is None or obs.ground_truth is None:
         raise ConfigError("vlm-bench renders need ground truth (render_segmentation=True)")
-    exit_view = opening_view(obs, exit_opening(obs))
-    proposals = _proposals(obs, exit_view)
+    exit_view = opening_view(exact, exit_opening(exact))
+    proposals = _proposals(exact, exit_view)
     tags: set[str] = set()
     doorways = [o for o in gt.openings if o.kind == "doorway"]
     for opening, box in proposals:
