@@ -13,8 +13,8 @@ import pytest
 from optisight.cli.main import main
 from optisight.errors import ConfigError
 from optisight.evaluation.vlm_bench import BenchConfig, export_dataset, render_frames, run_bench
-from optisight.evaluation.vlm_bench.dataset import DEFAULT_SUITES, frame_specs
-from optisight.evaluation.vlm_bench.labels import mirror_shows
+from optisight.evaluation.vlm_bench.dataset import DEFAULT_SUITES, ViewRenderer, frame_specs
+from optisight.evaluation.vlm_bench.labels import marks_and_truth, mirror_shows
 from optisight.reasoning.base import make_reasoner
 from optisight.types import CameraIntrinsics, Observation, OpeningTruth, Pose
 
@@ -53,6 +53,39 @@ def test_a_realistic_frame_is_rendered_with_the_realistic_sensor_models() -> Non
         assert [m.box_xyxy for m in r.marks] == [m.box_xyxy for m in i.marks]
 
 
+def test_an_opening_the_realistic_depth_misses_is_still_marked_from_the_exact_view() -> None:
+    config = BenchConfig(suites=("house-smoke",), seeds=(0,), frames=0, width=128, height=96)
+    spec = next(
+        s for s in frame_specs(config) if s.frame_id == "house-smoke-two-obstacles-v1_s0_p35_h3"
+    )
+    renderer = ViewRenderer(config)
+    try:
+        obs, exact = renderer.render(spec, "realistic"), renderer.render(spec, "exact")
+    finally:
+        renderer.close()
+    from_sensor_depth, _, _ = marks_and_truth(obs)
+    marks, truth, _ = marks_and_truth(obs, exact)
+    assert len(from_sensor_depth) < len(marks)  # invalid (0) depth read as an occluder
+    assert truth == marks_and_truth(exact)[1]
+    assert [m.box_xyxy for m in marks] == [m.box_xyxy for m in marks_and_truth(exact)[0]]
+
+
+def test_an_exit_behind_glass_counts_as_visible_though_the_ideal_depth_sees_the_pane() -> None:
+    config = BenchConfig(suites=("paper24",), seeds=(0,), frames=0, width=128, height=96)
+    spec = next(
+        s for s in frame_specs(config) if s.frame_id == "exit-reflective-surface-03-v1_s0_p00_h0"
+    )
+    assert spec.sensor_profile == "ideal" and spec.has_glass and spec.needs_exact_view
+    renderer = ViewRenderer(config)
+    try:
+        obs, exact = renderer.render(spec, "ideal"), renderer.render(spec, "exact")
+    finally:
+        renderer.close()
+    assert not marks_and_truth(obs)[1].visible  # the pane is solid in the ideal depth image
+    marks, truth, _ = marks_and_truth(obs, exact)
+    assert truth.visible and truth.mark in [m.id for m in marks]
+
+
 def test_the_metadata_and_the_summary_split_by_suite_and_count_several_marks(
     tmp_path: Path,
 ) -> None:
@@ -61,6 +94,8 @@ def test_the_metadata_and_the_summary_split_by_suite_and_count_several_marks(
     assert [r["suite"] for r in rows] == ["house-smoke"] * 5 + ["smoke"] * 4
     suites = summary["suites"]
     assert set(suites) == {"house-smoke", "smoke"}
+    assert suites["house-smoke"]["sensor_profile"] == "realistic"
+    assert suites["smoke"]["sensor_profile"] == "ideal"
     assert suites["house-smoke"]["frames"] == 5 and suites["smoke"]["frames"] == 4
     for name, part in suites.items():
         assert sum(c["frames"] for c in part["categories"].values()) == part["frames"]
@@ -76,7 +111,7 @@ def test_the_metadata_and_the_summary_split_by_suite_and_count_several_marks(
         assert part["n"] == len(answers) and part["correct"] == sum(answers)
     md = (tmp_path / "summary.md").read_text()
     for name, part in rnd["suites"].items():
-        assert f"| **{name}** | {part['frames']} |" in md
+        assert f"| **{name}** ({part['sensor_profile']} sensors) | {part['frames']} |" in md
         for category, c in part["categories"].items():
             assert f"| {name} / {category} | {c['frames']} |" in md
     assert "| **>= 2 marks** |" in md

@@ -82,11 +82,13 @@ def run_bench(
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     results: list[FrameResult] = []
+    profiles: dict[str, set[str]] = {}
     exporter = _Exporter(export_dir) if export_dir is not None else None
     with (out_dir / "results.jsonl").open("w", encoding="utf-8") as fh:
         for frame in render_frames(config):
             result = _ask(reasoner, frame)
             results.append(result)
+            profiles.setdefault(frame.spec.suite, set()).add(frame.spec.sensor_profile)
             fh.write(json.dumps(result.to_dict()) + "\n")
             if exporter is not None:
                 exporter.add(frame)
@@ -100,6 +102,8 @@ def run_bench(
         "backend": getattr(reasoner, "backend", reasoner.name),
     }
     summary["dataset"] = config.to_dict()
+    for suite, part in summary["suites"].items():
+        part["sensor_profile"] = ",".join(sorted(profiles.get(suite, ())))
     summary["wall_s"] = round(time.perf_counter() - t0, 3)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     label = (

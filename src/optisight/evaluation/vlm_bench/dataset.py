@@ -16,23 +16,32 @@ The default dataset draws about half of its frames from each suite (``house24`` 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
 from optisight.errors import ConfigError
-from optisight.evaluation.vlm_bench.labels import Truth, marks_and_truth
+from optisight.evaluation.vlm_bench.labels import EXACT_SENSORS, Truth, marks_and_truth
 from optisight.scenarios.scenario import Scenario
 from optisight.scenarios.suites import get_suite
 from optisight.sim.base import SimConfig
 from optisight.sim.mujoco.simulator import MujocoSimulator
 from optisight.sim.oracle import Oracle
-from optisight.sim.sensors.config import PROFILES
+from optisight.sim.sensors.config import PROFILES, SensorConfig
 from optisight.types import Mark, Observation, Pose
 
-__all__ = ["BenchConfig", "BenchFrame", "FrameSpec", "Truth", "frame_specs", "render_frames"]
+__all__ = [
+    "BenchConfig",
+    "BenchFrame",
+    "FrameSpec",
+    "Truth",
+    "ViewRenderer",
+    "frame_specs",
+    "render_frames",
+]
 
 PATH_FRACTIONS: tuple[float, ...] = (0.0, 0.35, 0.7)
 """Where along the oracle's shortest path the robot stands (share of the path length)."""
@@ -112,6 +121,7 @@ class FrameSpec:
         pose: The robot's pose (world frame, metres and radians).
         path_fraction: Share of the shortest path's length where the robot stands.
         sensor_profile: The sensor profile it is rendered with.
+        has_glass: Whether the scene has a glass pane (an ``ideal`` depth image sees it as solid).
     """
 
     frame_id: str
@@ -121,6 +131,12 @@ class FrameSpec:
     pose: Pose
     path_fraction: float
     sensor_profile: str
+    has_glass: bool = False
+
+    @property
+    def needs_exact_view(self) -> bool:
+        """Whether the truth needs an exact render besides the frame's own."""
+        return self.sensor_profile != "ideal" or self.has_glass
 
 
 @dataclass(frozen=True)
@@ -179,10 +195,9 @@ def _scenario_specs(
     """The candidate views of one scenario variant (path points x headings)."""
     profile = config.sensors or scenario.default_sensors
     start = scenario.start_pose(seed)
-    exit_xy, _, _ = scenario.scene(seed).exit_threshold()
-    oracle = Oracle(
-        scenario.scene(seed), resolution_m=0.1, success_margin_m=scenario.success_margin_m
-    )
+    scene = scenario.scene(seed)
+    exit_xy, _, _ = scene.exit_threshold()
+    oracle = Oracle(scene, resolution_m=0.1, success_margin_m=scenario.success_margin_m)
     path = oracle.shortest_path(start.xy)
     specs: list[FrameSpec] = []
     for fraction in PATH_FRACTIONS:
@@ -198,7 +213,8 @@ def _scenario_specs(
                 yaw = heading + math.radians(rel_deg) + jitter
             fid = f"{scenario.id}_s{seed}_p{round(100 * fraction):02d}_h{k}"
             pose = Pose(float(xy[0]), float(xy[1]), yaw)
-            specs.append(FrameSpec(fid, suite, scenario, seed, pose, fraction, profile))
+            spec = FrameSpec(fid, suite, scenario, seed, pose, fraction, profile, bool(scene.glass))
+            specs.append(spec)
     return specs
 
 
@@ -229,45 +245,63 @@ def frame_specs(config: BenchConfig) -> list[FrameSpec]:
     return specs
 
 
-class _Simulators:
-    """One simulator per sensor profile, rebuilt when the scenario changes."""
+SENSOR_SETTINGS: Mapping[str, SensorConfig] = MappingProxyType(
+    {
+        "ideal": SensorConfig.profile("ideal"),
+        "realistic": SensorConfig.profile("realistic"),
+        "exact": EXACT_SENSORS,
+    }
+)
+"""Sensor settings a view is rendered with: the two profiles, and ``exact`` (the truth's view)."""
+
+
+class ViewRenderer:
+    """Renders frame views; one simulator per sensor setting, rebuilt when the scenario changes.
+
+    Args:
+        config: The dataset (image size).
+    """
 
     def __init__(self, config: BenchConfig) -> None:
         self.config = config
         self._sims: dict[str, MujocoSimulator] = {}
 
-    def render(self, spec: FrameSpec, profile: str) -> Observation:
-        """Render the view of ``spec`` with the sensor profile ``profile``."""
-        sim = self._sims.get(profile)
+    def render(self, spec: FrameSpec, sensors: str) -> Observation:
+        """Render the view of ``spec`` with ``sensors`` (:data:`SENSOR_SETTINGS` names)."""
+        if sensors not in SENSOR_SETTINGS:
+            raise ConfigError(f"unknown sensor setting {sensors!r}; valid: {list(SENSOR_SETTINGS)}")
+        sim = self._sims.get(sensors)
         if sim is None or sim.scenario.id != spec.scenario.id:
             if sim is not None:
                 sim.close()
             sim_config = SimConfig(
-                width=self.config.width, height=self.config.height, sensors=profile
+                width=self.config.width, height=self.config.height, sensors=SENSOR_SETTINGS[sensors]
             )
-            sim = self._sims[profile] = MujocoSimulator(spec.scenario, sim_config)
+            sim = self._sims[sensors] = MujocoSimulator(spec.scenario, sim_config)
         obs, _ = sim.reset(seed=spec.seed, options={"start_pose": spec.pose})
         return obs
 
     def close(self) -> None:
+        """Close every simulator."""
         for sim in self._sims.values():
             sim.close()
         self._sims.clear()
 
 
 def render_frames(config: BenchConfig) -> Iterator[BenchFrame]:
-    """Render every frame of :func:`frame_specs` (one simulator per scenario and profile).
+    """Render every frame of :func:`frame_specs` (one simulator per scenario and setting).
 
-    A frame not rendered with the exact ``ideal`` profile is rendered a second time with it,
-    for its truth and marks (:func:`~optisight.evaluation.vlm_bench.labels.marks_and_truth`).
+    A frame whose own depth image is not exact (:attr:`FrameSpec.needs_exact_view`) is rendered
+    a second time with :data:`~optisight.evaluation.vlm_bench.labels.EXACT_SENSORS`, for its
+    truth and marks (:func:`~optisight.evaluation.vlm_bench.labels.marks_and_truth`).
     """
-    sims = _Simulators(config)
+    renderer = ViewRenderer(config)
     try:
         for spec in frame_specs(config):
-            obs = sims.render(spec, spec.sensor_profile)
-            exact = None if spec.sensor_profile == "ideal" else sims.render(spec, "ideal")
+            obs = renderer.render(spec, spec.sensor_profile)
+            exact = renderer.render(spec, "exact") if spec.needs_exact_view else None
             marks, truth, tags = marks_and_truth(obs, exact)
             tags = (*tags, spec.scenario.category.value)
             yield BenchFrame(spec, obs, marks, truth, tags)
     finally:
-        sims.close()
+        renderer.close()

@@ -5,12 +5,16 @@ Marks are what an open-vocabulary door detector would propose: every door-like o
 (unclassified: telling them apart is the reasoner's job), numbered left to right, with facts
 measured from the frame's depth image only (:func:`optisight.perception.candidates.depth_facts`).
 The truth comes from the simulator's ground truth (:func:`optisight.reasoning.oracle.opening_view`)
-tested for occlusion against an exact depth image: the frame's own under the ``ideal`` profile,
-else that of an ``ideal`` render of the same view (a ``realistic`` depth image reads 0 beyond
-6 m, in shadow bands and at grazing angles, which would hide a far exit that the colour image
-shows). Marks are placed from the same exact view; their depth facts are measured on the
-frame's own depth image (what the robot's sensor reads). As in every ``ideal`` render, a glass
-pane occludes what lies behind it.
+tested for occlusion against an exact depth image (:data:`EXACT_SENSORS`: no depth noise, glass
+transparent as the colour image shows it, a mirror read as its own plane). It is the frame's own
+depth image when that is exact already (``ideal`` profile, no free-standing glass pane or glass
+door in the scene; a window's pane is ignored, it only hides what lies outside), else an
+exact render of the same view: a ``realistic`` depth image reads 0 beyond 6 m, in shadow bands
+and at grazing angles (a far exit the colour image shows would count as hidden) and returns the
+reflected path length on a mirror (a doorway behind the mirror's wall would count as seen); an
+``ideal`` one sees glass as solid (an exit behind a glass pane would count as hidden). Marks are
+placed from the same exact view; their depth facts are measured on the frame's own depth image
+(what the robot's sensor reads).
 
 Tags name what makes a frame hard:
 
@@ -34,7 +38,11 @@ from optisight.errors import ConfigError
 from optisight.geometry.camera import invert_transform, project, transform_points
 from optisight.perception.candidates import depth_facts
 from optisight.reasoning.oracle import OpeningView, exit_opening, opening_view
+from optisight.sim.sensors.config import SensorConfig
 from optisight.types import Mark, Observation, OpeningTruth
+
+EXACT_SENSORS = SensorConfig.profile("ideal", depth={"glass_transparent": True})
+"""The sensors of the exact view the truth is read from (module doc)."""
 
 MIN_VISIBLE_SAMPLES = 4
 """Unoccluded samples (of 9 x 9 on the opening quad) that make an opening visible or marked."""
@@ -139,8 +147,8 @@ def marks_and_truth(
 
     Args:
         obs: The frame as the reasoner gets it (mark facts are measured on its depth).
-        exact: An ``ideal`` render of the same view (occlusion is tested on its depth); ``None``
-            when ``obs`` is one.
+        exact: An :data:`EXACT_SENSORS` render of the same view (occlusion is tested on its
+            depth); ``None`` when ``obs`` is exact already.
 
     Raises:
         ConfigError: An observation carries no ground truth.

@@ -296,7 +296,8 @@ def _suite_lines(summary: Mapping[str, Any]) -> list[str]:
         "|---|---|" + "---|" * (len(QUESTIONS) + 1),
     ]
     for suite, part in summary["suites"].items():
-        lines.append(_row(f"**{suite}**", part))
+        sensors = f" ({part['sensor_profile']} sensors)" if part.get("sensor_profile") else ""
+        lines.append(_row(f"**{suite}**{sensors}", part))
         lines.extend(_row(f"{suite} / {c}", v) for c, v in part["categories"].items())
     lines.append(_row(f"**>= {several['min_marks']} marks**", several))
     return lines
