@@ -1,15 +1,22 @@
 """Evaluation throughput: episodes per minute with 1 and N workers, and the per-step time split.
 
-    python benchmarks/eval_throughput.py --json [--scenarios 6] [--workers N] [--agent NAME]
+    python benchmarks/eval_throughput.py --json [--suite paper24] [--scenarios 6] [--workers N]
+        [--agent NAME] [--no-pool]
 
-Runs a sample of paper24 (one scenario per category by default, seed 0) with the default
-pipeline (``RunConfig()``: the OptiSight FSM, depth-geometry grounding, heuristic reasoner,
-320x240) twice through :func:`run_suite`: in-process (1 worker) and with a process pool of N
+Runs a sample of a suite (``--suite``, default paper24; one scenario per category by default,
+seed 0) with the default pipeline (``RunConfig()``: the OptiSight FSM, depth-geometry grounding,
+heuristic reasoner, 320x240, and the sensor profile the suite's scenarios ask for, as
+``optisight eval`` does: ``realistic`` for house24) twice through :func:`run_suite`:
+in-process (1 worker) and with a process pool of N
 workers (default: the number of cores). The in-process run is instrumented: the main entry
 points of each part are wrapped with a nesting-aware wall-clock timer (a nested timed call is
 charged to its own section, not to its caller), giving exclusive time per section:
 
-* ``render`` — ``MujocoSimulator.observe`` (colour + depth (+ segmentation) passes);
+* ``render`` — ``MujocoSimulator.observe`` (colour + depth (+ segmentation) passes, glass and
+  mirror optics);
+* ``sensor_model`` — the sensor models of :mod:`optisight.sim.sensors` (depth noise, flying
+  pixels, shadow bands and grazing masks; RGB noise and exposure; motion noise), zero with
+  ideal sensing;
 * ``simulate`` — the rest of ``MujocoSimulator.step`` (collision sweeps, state updates);
 * ``grounding`` — grounder ``detect`` calls;
 * ``reasoning`` — reasoner ``ask`` calls (the heuristic's own grounder calls count as grounding);
@@ -84,6 +91,7 @@ def instrument(timer: SectionTimer) -> None:
     timer.wrap(MujocoSimulator, "observe", "render")
     timer.wrap(MujocoSimulator, "step", "simulate")
     timer.wrap(MujocoSimulator, "reset", "setup")
+    _instrument_sensors(timer)
     _wrap_optional(
         timer, "optisight.perception.depth_geometry", "DepthGeometryGrounder", "detect", "grounding"
     )
@@ -104,6 +112,18 @@ def instrument(timer: SectionTimer) -> None:
         timer.wrap(cls, "act", "agent")
 
 
+def _instrument_sensors(timer: SectionTimer) -> None:
+    """Time the sensor models where the MuJoCo simulator calls them."""
+    import optisight.sim.mujoco.simulator as simulator
+    from optisight.sim.sensors.motion import MotionModel
+    from optisight.sim.sensors.rgb import RgbSensor
+
+    timer.wrap(simulator, "apply_depth_model", "sensor_model")
+    timer.wrap(RgbSensor, "apply", "sensor_model")
+    timer.wrap(MotionModel, "move", "sensor_model")
+    timer.wrap(MotionModel, "turn_deg", "sensor_model")
+
+
 def _wrap_optional(timer: SectionTimer, module: str, cls: str, attr: str, section: str) -> None:
     import importlib
 
@@ -114,10 +134,11 @@ def _wrap_optional(timer: SectionTimer, module: str, cls: str, attr: str, sectio
     timer.wrap(owner, attr, section)
 
 
-def _sample(n: int) -> list[Any]:
+def _sample(suite_name: str, n: int) -> list[Any]:
+    """The first ``n`` scenarios of a suite taken round-robin over its categories."""
     from optisight.scenarios.suites import get_suite
 
-    suite = get_suite("paper24")
+    suite = get_suite(suite_name)
     by_cat: dict[str, list[Any]] = defaultdict(list)
     for s in suite:
         by_cat[s.category.value].append(s)
@@ -152,33 +173,61 @@ def _timed_run(
     }
 
 
+def _config(scenarios: list[Any], agent: str | None) -> Any:
+    """``RunConfig()`` with the scenarios' own sensor profile (as ``optisight eval`` picks it)."""
+    from optisight.evaluation.config import RunConfig
+    from optisight.scenarios.scenario import default_sensor_profile
+    from optisight.sim.sensors.config import SensorConfig
+
+    cfg = RunConfig() if agent is None else replace(RunConfig(), agent=agent)
+    profile = default_sensor_profile(scenarios)
+    if profile != "ideal":
+        sensors = SensorConfig.profile(profile)
+        cfg = replace(cfg, sim_config=replace(cfg.sim_config, sensors=sensors))
+    return cfg
+
+
+def _sensor_profile(cfg: Any) -> str:
+    """The name of the sensor profile ``cfg`` uses (``custom`` if it matches none)."""
+    from optisight.sim.sensors.config import PROFILES, SensorConfig
+
+    for name in PROFILES:
+        if cfg.sim_config.sensors == SensorConfig.profile(name):
+            return name
+    return "custom"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the figures (JSON with ``--json``)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--scenarios", type=int, default=6, help="paper24 scenarios (seed 0)")
+    p.add_argument("--suite", default="paper24", help="suite to sample (default paper24)")
+    p.add_argument("--scenarios", type=int, default=6, help="scenarios of the suite (seed 0)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="N for the pool run")
     p.add_argument("--agent", default=None, help="policy (default: RunConfig().agent)")
     p.add_argument("--artefacts", action="store_true", help="also draw trajectory.png")
+    p.add_argument("--no-pool", action="store_true", help="only the in-process (1 worker) run")
     args = p.parse_args(argv)
 
     import logging
 
     logging.basicConfig(level=logging.ERROR)
-    from optisight.evaluation.config import RunConfig
-
-    cfg = RunConfig() if args.agent is None else replace(RunConfig(), agent=args.agent)
+    scenarios = _sample(args.suite, args.scenarios)
+    cfg = _config(scenarios, args.agent)
     hook = None
     if args.artefacts:
         from optisight.reports.episode import episode_artefacts
 
         hook = episode_artefacts
-    scenarios = _sample(args.scenarios)
     timer = SectionTimer()
     instrument(timer)
     with tempfile.TemporaryDirectory() as tmp:
         single = _timed_run(scenarios, cfg, 1, Path(tmp) / "w1", hook)
-        pooled = _timed_run(scenarios, cfg, args.workers, Path(tmp) / "wn", hook)
+        pooled = (
+            None
+            if args.no_pool
+            else _timed_run(scenarios, cfg, args.workers, Path(tmp) / "wn", hook)
+        )
     steps = max(1, single["steps"])
     per_step = {
         k: round(1000.0 * v / steps, 3)
@@ -198,12 +247,16 @@ def main(argv: list[str] | None = None) -> int:
             "reasoner": cfg.reasoner,
             "width": cfg.sim_config.width,
             "height": cfg.sim_config.height,
+            "sensors": _sensor_profile(cfg),
             "artefacts": bool(hook),
         },
+        "suite": args.suite,
         "scenarios": [s.id for s in scenarios],
         "seed": 0,
-        "runs": [single, pooled],
-        "speedup": round(pooled["episodes_per_min"] / max(single["episodes_per_min"], 1e-9), 2),
+        "runs": [single] if pooled is None else [single, pooled],
+        "speedup": None
+        if pooled is None
+        else round(pooled["episodes_per_min"] / max(single["episodes_per_min"], 1e-9), 2),
         "per_step_ms": per_step,
         "per_step_total_ms": round(sum(per_step.values()), 3),
         "per_episode_s": {

@@ -51,23 +51,32 @@ class FrameEvidence:
     points_used: int
 
 
-def flying_pixels(depth_m: np.ndarray, jump_rel: float) -> np.ndarray:
+def flying_pixels(depth_m: np.ndarray, jump_rel: float, stride: int = 1) -> np.ndarray:
     """``(H, W) bool``: pixels whose depth lies strictly between a nearer and a farther pixel on
     opposite sides along a row or a column (offsets 1-1, 1-2 and 2-1, so a pair of adjacent
     mixed pixels is caught too), more than ``jump_rel`` of its own depth from both.
 
+    With ``stride > 1`` only every ``stride``-th pixel in both directions is tested (against
+    its full-resolution neighbours): the result equals ``flying_pixels(depth_m,
+    jump_rel)[::stride, ::stride]``, at a fraction of the cost.
+
     >>> flying_pixels(np.array([[1.0, 1.0, 1.5, 2.2, 3.0, 3.0]]), 0.1).astype(int).tolist()
     [[0, 0, 1, 1, 0, 0]]
+    >>> flying_pixels(np.array([[1.0, 1.0, 1.5, 2.2, 3.0, 3.0]]), 0.1, 2).astype(int).tolist()
+    [[0, 1, 0]]
     """
-    d = np.asarray(depth_m, dtype=np.float64)
+    if stride < 1:
+        raise ValueError(f"flying_pixels: stride must be >= 1, got {stride}")
+    d_full = np.asarray(depth_m, dtype=np.float64)
+    h, w = d_full.shape
+    pad = np.pad(d_full, 2, mode="edge")
+    d = d_full[::stride, ::stride]
     out = np.zeros(d.shape, dtype=bool)
     if jump_rel <= 0:
         return out
-    pad = np.pad(d, 2, mode="edge")
-    h, w = d.shape
 
     def shifted(dy: int, dx: int) -> np.ndarray:
-        return pad[2 + dy : 2 + dy + h, 2 + dx : 2 + dx + w]
+        return pad[2 + dy : 2 + dy + h : stride, 2 + dx : 2 + dx + w : stride]
 
     tol = jump_rel * d
     with np.errstate(invalid="ignore"):
@@ -92,7 +101,7 @@ def lift_depth(
     """
     keep = None
     if flying_jump_rel > 0:
-        keep = ~flying_pixels(depth_m, flying_jump_rel)[::stride, ::stride]
+        keep = ~flying_pixels(depth_m, flying_jump_rel, stride)
     return depth_points_world(depth_m, intrinsics, T_world_camera, stride, keep)
 
 

@@ -8,6 +8,9 @@ from optisight.geometry.camera import pixel_grid, world_rays
 from optisight.perception.planes import WallLine
 from optisight.types import Observation
 
+_Coordinates = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""``(s, h, sd, hits, s_pt, z_pt)`` of :meth:`DepthFrame.wall_coordinates`."""
+
 
 class DepthFrame:
     """One observation lifted to world points (subsampled), with lazily built full-res rays.
@@ -35,6 +38,10 @@ class DepthFrame:
         self.pts = self.origin + self.depth[..., None] * self.rays
         self.camera_xy = self.origin[:2]
         self._full: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        # wall_coordinates per (rays, wall) and its wall-independent parts per rays; the walls
+        # are kept alive with their entries, so their ids cannot be reused while cached
+        self._points: dict[bool, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._coords: dict[tuple[bool, int], tuple[WallLine, _Coordinates]] = {}
 
     def full_rays(self) -> np.ndarray:
         """Full-resolution rays (cached)."""
@@ -54,37 +61,67 @@ class DepthFrame:
         assert self._full is not None
         return self._full[1]
 
-    def wall_coordinates(
-        self, wall: WallLine, rays: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(s, h, sd, hits, s_pt)`` of rays against a wall: where each ray crosses the plane
-        (``s`` along it, ``h`` height; ``hits`` where it does, in front of the camera), the
+    def wall_coordinates(self, wall: WallLine, rays: np.ndarray) -> _Coordinates:
+        """``(s, h, sd, hits, s_pt, z_pt)`` of rays against a wall: where each ray crosses the
+        plane (``s`` along it, ``h`` height; ``hits`` where it does, in front of the camera), the
         depth point's signed distance from the plane ``sd`` (+ toward the camera; ``-inf``
         where nothing was hit, ``nan`` where the reading is invalid: 0 or nan), the depth
         point's own position ``s_pt`` along the wall and its height ``z_pt`` (``nan`` where
-        depth is missing)."""
-        n, p0 = wall.normal_xy, wall.point_xy
-        if rays is self.rays:
+        depth is missing).
+
+        ``rays`` is :attr:`rays` or :meth:`full_rays`. The answer is cached per wall and
+        resolution (the arrays are read-only): the grounder asks for the same wall at full
+        resolution when it measures a run and again when it draws the detection's mask."""
+        sub = rays is self.rays
+        key = (sub, id(wall))
+        hit = self._coords.get(key)
+        if hit is not None and hit[0] is wall:
+            return hit[1]
+        coords = self._wall_coordinates(wall, rays, sub)
+        for a in coords:
+            a.setflags(write=False)
+        self._coords[key] = (wall, coords)
+        return coords
+
+    def _depth_points(
+        self, rays: np.ndarray, sub: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(P, far, z_pt)``, the wall-independent part of :meth:`wall_coordinates`: the depth
+        points on the floor plane, where nothing was hit (``+inf`` depth), the points' heights."""
+        cached = self._points.get(sub)
+        if cached is not None:
+            return cached
+        if sub:
             depth, valid = self.depth, self.valid
         else:
             self.full_rays()
             assert self._full is not None
             _, valid, depth = self._full
-        denom = rays[..., :2] @ n
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = ((p0 - self.origin[:2]) @ n) / denom
-        hits = np.isfinite(t) & (t > 0) & (t < 50.0)
-        X = self.origin + np.where(hits, t, 0.0)[..., None] * rays
-        s = (X[..., :2] - p0) @ wall.direction_xy
-        h = X[..., 2]
         P = self.origin[:2] + depth[..., None] * rays[..., :2]
         # no depth: "beyond" only where nothing was hit (inf); an invalid reading (0/nan from
         # a modelled sensor) is unknown, neither on the plane nor through it
         raw = self.obs.depth_m
-        far = np.isposinf(raw[:: self.stride, :: self.stride] if rays is self.rays else raw)
-        sd = np.where(valid, (P - p0) @ n, np.where(far, -np.inf, np.nan))
-        s_pt = np.where(valid, (P - p0) @ wall.direction_xy, np.nan)
+        far = np.isposinf(raw[:: self.stride, :: self.stride] if sub else raw)
         z_pt = np.where(valid, self.origin[2] + depth * rays[..., 2], np.nan)
+        self._points[sub] = (P, far, z_pt)
+        return P, far, z_pt
+
+    def _wall_coordinates(self, wall: WallLine, rays: np.ndarray, sub: bool) -> _Coordinates:
+        n, p0 = wall.normal_xy, wall.point_xy
+        valid = self.valid if sub else self.full_valid
+        denom = rays[..., :2] @ n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((p0 - self.origin[:2]) @ n) / denom
+        hits = np.isfinite(t) & (t > 0) & (t < 50.0)
+        t_hit = np.where(hits, t, 0.0)
+        # the ray's crossing, horizontal part and height apart (elementwise, the same values)
+        X_xy = self.origin[:2] + t_hit[..., None] * rays[..., :2]
+        s = (X_xy - p0) @ wall.direction_xy
+        h = self.origin[2] + t_hit * rays[..., 2]
+        P, far, z_pt = self._depth_points(rays, sub)
+        P_rel = P - p0
+        sd = np.where(valid, P_rel @ n, np.where(far, -np.inf, np.nan))
+        s_pt = np.where(valid, P_rel @ wall.direction_xy, np.nan)
         return s, h, sd, hits, s_pt, z_pt
 
     def upsample(self, small: np.ndarray) -> np.ndarray:

@@ -155,6 +155,7 @@ class DepthGeometryGrounder:
     def __init__(self, config: DepthGeometryConfig | None = None, **kwargs: Any) -> None:
         self._rejected: list[tuple[WallLine, _Opening, str, str]] | None = None
         self._last_rejection: tuple[str, str, float, float, float, float] | None = None
+        self._frame_cache: tuple[Observation, DepthFrame, list[WallLine]] | None = None
         base = config or DepthGeometryConfig()
         try:
             self.config = dataclasses.replace(base, **kwargs)
@@ -168,8 +169,7 @@ class DepthGeometryGrounder:
         obstacle_prompts = [p for p in prompts if is_obstacle_prompt(p)]
         if not door_prompts and not obstacle_prompts:
             return []
-        frame = DepthFrame(observation, self.config.stride)
-        walls = self.fit_walls(frame)
+        frame, walls = self.frame_and_walls(observation)
         out: list[Detection] = []
         if door_prompts:
             out += self._doorways(frame, walls, door_prompts[0])
@@ -186,8 +186,7 @@ class DepthGeometryGrounder:
             Doorway detections (label ``doorway``) and rejected ones labelled ``window`` or
             ``closet door`` with ``attributes["rejected"]`` (the reason), best first.
         """
-        frame = DepthFrame(observation, self.config.stride)
-        walls = self.fit_walls(frame)
+        frame, walls = self.frame_and_walls(observation)
         self._rejected = []
         try:
             out = self._doorways(frame, walls, "doorway")
@@ -224,6 +223,22 @@ class DepthGeometryGrounder:
         )
 
     # ---- walls ------------------------------------------------------------------------------
+
+    def frame_and_walls(self, observation: Observation) -> tuple[DepthFrame, list[WallLine]]:
+        """The lifted frame of ``observation`` and its walls (:meth:`fit_walls`), kept for the
+        last observation: the FSM and the heuristic reasoner often ask about the same one.
+
+        The cache is exact: the key is the observation object itself (held, so it cannot be
+        replaced by another one at the same address), the wall fit is seeded per call, and the
+        frame only caches values it computes from the observation.
+        """
+        cached = self._frame_cache
+        if cached is not None and cached[0] is observation:
+            return cached[1], list(cached[2])
+        frame = DepthFrame(observation, self.config.stride)
+        walls = self.fit_walls(frame)
+        self._frame_cache = (observation, frame, walls)
+        return frame, list(walls)
 
     def fit_walls(self, frame: DepthFrame) -> list[WallLine]:
         """Dominant vertical planes, most supported first."""

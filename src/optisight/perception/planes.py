@@ -6,6 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+_CHUNK = 16
+"""Hypotheses scored at once by :func:`_best_hypothesis`."""
+
 
 @dataclass(frozen=True)
 class WallLine:
@@ -64,18 +67,11 @@ def fit_wall_line(
         return None
     i, d, length = i[good], d[good], length[good]
     normals = np.stack([-d[:, 1], d[:, 0]], axis=1) / length[:, None]
-    # score hypotheses on at most max_score_points points, in chunks to bound memory
+    # score hypotheses on at most max_score_points points
     score_pts = points_xy
     if n > max_score_points:
         score_pts = points_xy[rng.choice(n, size=max_score_points, replace=False)]
-    best_count, best = -1, 0
-    for start in range(0, len(i), 64):
-        sl = slice(start, start + 64)
-        off = score_pts[None, :, :] - points_xy[i[sl]][:, None, :]
-        counts = (np.abs(np.einsum("hnk,hk->hn", off, normals[sl])) < tol_m).sum(axis=1)
-        k = int(np.argmax(counts))
-        if counts[k] > best_count:
-            best_count, best = int(counts[k]), start + k
+    best = _best_hypothesis(score_pts, points_xy[i], normals, tol_m)
     normal = normals[best]
     point = points_xy[i[best]]
     inliers = np.abs((points_xy - point) @ normal) < tol_m
@@ -93,3 +89,30 @@ def fit_wall_line(
     if (np.asarray(camera_xy) - point) @ normal < 0:
         normal = -normal
     return WallLine(point, normal / np.linalg.norm(normal), count, count / n), inliers
+
+
+def _best_hypothesis(
+    score_pts: np.ndarray, anchors: np.ndarray, normals: np.ndarray, tol_m: float
+) -> int:
+    """Index of the first hypothesis ``(anchor, normal)`` with the most points within ``tol_m``.
+
+    The signed distance of every point from every line is ``(x - ax) nx + (y - ay) ny``, computed
+    per coordinate in place, in chunks of :data:`_CHUNK` hypotheses (small enough to stay in the
+    CPU cache). The chunking does not change the answer.
+    """
+    sx = np.ascontiguousarray(score_pts[:, 0])
+    sy = np.ascontiguousarray(score_pts[:, 1])
+    best_count, best = -1, 0
+    for start in range(0, len(anchors), _CHUNK):
+        a, nrm = anchors[start : start + _CHUNK], normals[start : start + _CHUNK]
+        dist = np.subtract(sx[None, :], a[:, 0:1])
+        dist *= nrm[:, 0:1]
+        dy = np.subtract(sy[None, :], a[:, 1:2])
+        dy *= nrm[:, 1:2]
+        dist += dy
+        np.abs(dist, out=dist)
+        counts = np.count_nonzero(dist < tol_m, axis=1)
+        k = int(np.argmax(counts))
+        if counts[k] > best_count:
+            best_count, best = int(counts[k]), start + k
+    return best
