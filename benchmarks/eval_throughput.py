@@ -58,7 +58,7 @@ class SectionTimer:
         inner = getattr(owner, attr)
 
         def timed(*args: Any, **kwargs: Any) -> Any:
-            frame = [section, time.perf_counter(), 0.0]
+            frame: list[Any] = [section, time.perf_counter(), 0.0]
             self._stack.append(frame)
             try:
                 return inner(*args, **kwargs)

@@ -68,3 +68,20 @@ def test_flying_pixels_of_a_modelled_sensor_add_no_obstacle_behind_the_box() -> 
     assert (kept.hit & ~clean.hit).sum() < 0.5 * phantom  # the rest lie within 10 % of a side
     unfiltered, _ = _evidence(obs.depth_m, replace(cfg, flying_pixel_jump_rel=0.0))
     assert np.array_equal(clean.hit, unfiltered.hit)  # the filter leaves a clean frame alone
+
+
+def test_strided_flying_pixels_equal_the_full_resolution_test_subsampled() -> None:
+    import pytest
+
+    obs = SyntheticCamera().observe(Pose(0.0, 0.0, 0.0), 0.0, [BOX, WALL])
+    model = DepthNoiseConfig(enabled=True, flying_prob=1.0)
+    noisy = apply_depth_model(obs.depth_m, obs.intrinsics, model, np.random.default_rng(0))
+    for depth in (noisy, noisy[:-1, :-3]):  # sizes that are no multiple of the stride too
+        full = flying_pixels(depth, 0.1)
+        assert full.sum() > 50
+        for stride in (1, 2, 3):
+            np.testing.assert_array_equal(
+                flying_pixels(depth, 0.1, stride), full[::stride, ::stride]
+            )
+    with pytest.raises(ValueError, match="stride"):
+        flying_pixels(noisy, 0.1, 0)
