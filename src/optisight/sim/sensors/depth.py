@@ -110,11 +110,13 @@ def incidence_and_edges(
     hit = np.isfinite(z_m)
     for nb in (padded[:-2, 1:-1], padded[2:, 1:-1], padded[1:-1, :-2], padded[1:-1, 2:]):
         with np.errstate(invalid="ignore", divide="ignore"):
-            rel = np.abs(nb - z_m) / np.fmin(nb, z_m)
-        rel = np.where(np.isnan(nb) & hit, np.inf, rel)  # a neighbour with no return
+            rel = np.subtract(nb, z_m)
+            np.abs(rel, out=rel)
+            rel /= np.fmin(nb, z_m)
+        rel[np.isnan(nb) & hit] = np.inf  # a neighbour with no return
         better = rel > best  # False where rel is nan (this pixel has no return)
-        best = np.where(better, rel, best)
-        other = np.where(better, nb, other)
+        np.copyto(best, rel, where=better)
+        np.copyto(other, nb, where=better)
     edge = (best > edge_jump_rel) & hit
     other = np.where(edge, other, np.nan)
     return theta, edge, other

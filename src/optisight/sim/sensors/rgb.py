@@ -50,7 +50,16 @@ class RgbSensor:
             return rgb
         innovation = cfg.drift_sigma_log * float(self._rng.standard_normal())
         self._walk = cfg.drift_rho * self._walk + innovation
-        y = np.clip(rgb.astype(np.float32) * np.float32(self.gain), 0.0, 255.0)
-        sigma = np.sqrt(np.float32(cfg.shot_dn) * y + np.float32(cfg.read_sigma_dn**2))
-        y += sigma * self._rng.standard_normal(y.shape, dtype=np.float32)
-        return np.clip(np.rint(y), 0, 255).astype(np.uint8)
+        # float32 throughout, in place (the same values as the plain expressions)
+        y = rgb.astype(np.float32)
+        y *= np.float32(self.gain)
+        np.clip(y, 0.0, 255.0, out=y)
+        sigma = np.float32(cfg.shot_dn) * y
+        sigma += np.float32(cfg.read_sigma_dn**2)
+        np.sqrt(sigma, out=sigma)
+        noise = self._rng.standard_normal(y.shape, dtype=np.float32)
+        noise *= sigma
+        y += noise
+        np.rint(y, out=y)
+        np.clip(y, 0, 255, out=y)
+        return y.astype(np.uint8)
