@@ -212,7 +212,12 @@ def main(argv: list[str] | None = None) -> int:
     import logging
 
     logging.basicConfig(level=logging.ERROR)
-    scenarios = _sample(args.suite, args.scenarios)
+    from optisight.errors import ConfigError
+
+    try:
+        scenarios = _sample(args.suite, args.scenarios)
+    except ConfigError as exc:
+        p.error(str(exc))  # exits with status 2
     cfg = _config(scenarios, args.agent)
     hook = None
     if args.artefacts:
