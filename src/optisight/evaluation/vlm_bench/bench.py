@@ -6,8 +6,9 @@ questions, per question / category / tag, parse failures, errors, latency p50/p9
 
 :func:`export_dataset` writes the frames as an image-folder dataset: ``images/<frame_id>.png``
 (the image with its marks drawn, as the ``openai`` reasoner sends it) and ``metadata.jsonl``
-(one line per image: ``file_name``, the marks with their facts, the truth, the tags and the
-exact prompt), loadable with ``datasets.load_dataset("imagefolder", data_dir=DIR)``.
+(one line per image: ``file_name``, the suite, scenario id, category, seed and sensor profile,
+the number of marks and the marks with their facts, the truth, the tags and the exact prompt),
+loadable with ``datasets.load_dataset("imagefolder", data_dir=DIR)``.
 """
 
 from __future__ import annotations
@@ -48,14 +49,14 @@ def frame_context(frame: BenchFrame) -> ReasonerContext:
 
 def _ask(reasoner: Reasoner, frame: BenchFrame) -> FrameResult:
     meta = frame.metadata()
-    truth = meta["truth"]
+    where = {"suite": meta["suite"], "category": meta["category"]}
+    args = (meta["frame_id"], frame.tags, meta["truth"], len(frame.marks))
     try:
         reply = reasoner.ask(BENCH_STATE, frame.observation, frame_context(frame))
     except Exception as exc:  # a benchmark counts every failure; one frame never ends the run
         log.warning("frame %s: %s: %s", meta["frame_id"], type(exc).__name__, exc)
-        error = f"{type(exc).__name__}: {exc}"
-        return score_frame(meta["frame_id"], frame.tags, truth, len(frame.marks), None, error)
-    return score_frame(meta["frame_id"], frame.tags, truth, len(frame.marks), reply)
+        return score_frame(*args, None, f"{type(exc).__name__}: {exc}", **where)
+    return score_frame(*args, reply, **where)
 
 
 def run_bench(
@@ -81,11 +82,13 @@ def run_bench(
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     results: list[FrameResult] = []
+    profiles: dict[str, set[str]] = {}
     exporter = _Exporter(export_dir) if export_dir is not None else None
     with (out_dir / "results.jsonl").open("w", encoding="utf-8") as fh:
         for frame in render_frames(config):
             result = _ask(reasoner, frame)
             results.append(result)
+            profiles.setdefault(frame.spec.suite, set()).add(frame.spec.sensor_profile)
             fh.write(json.dumps(result.to_dict()) + "\n")
             if exporter is not None:
                 exporter.add(frame)
@@ -99,6 +102,8 @@ def run_bench(
         "backend": getattr(reasoner, "backend", reasoner.name),
     }
     summary["dataset"] = config.to_dict()
+    for suite, part in summary["suites"].items():
+        part["sensor_profile"] = ",".join(sorted(profiles.get(suite, ())))
     summary["wall_s"] = round(time.perf_counter() - t0, 3)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     label = (
