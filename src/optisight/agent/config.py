@@ -134,6 +134,9 @@ class AgentConfig:
             (open space ahead needs no check), metres ...
         dead_end_look_turn_deg: ... after looking around in turns of this, degrees ...
         dead_end_look_turns: ... this many (a full turn by default).
+        dead_end_single_max_m2: With no other doorway known, an enclosed region beyond the
+            threshold is a dead end only when smaller than this (a closet, a wardrobe, a
+            shower: too small to be the rest of a home), square metres.
         dead_end_radius_m: A door target whose centre lies this close to a remembered dead
             end's threshold is that dead end (it is rejected, from either side), metres.
 
@@ -234,6 +237,7 @@ class AgentConfig:
     dead_end_ahead_m: float = 2.0
     dead_end_look_turn_deg: float = 30.0
     dead_end_look_turns: int = 12
+    dead_end_single_max_m2: float = 2.5
     dead_end_radius_m: float = 0.5
     # Recover
     recover_backoff_m: float = 0.25

@@ -144,9 +144,9 @@ def make_rig(
     reasoner: Any = None,
     **config: Any,
 ) -> Rig:
-    """A reset agent; ``config`` are :class:`AgentConfig` fields (the first-turn survey is off
-    unless asked for, so a scripted reply is followed at once)."""
-    config.setdefault("survey_first", False)
+    """A reset agent; ``config`` are :class:`AgentConfig` fields (the look-around before the
+    first commitment is off unless asked for, so a handler test sees one handler at work)."""
+    config.setdefault("look_before_commit", False)
     grounder = grounder if grounder is not None else ScriptedGrounder()
     reasoner = reasoner if reasoner is not None else ScriptedReasoner()
     agent = OptiSightAgent(grounder, reasoner, AgentConfig(**config))
@@ -159,9 +159,9 @@ def make_core(
     obs: Observation, grounder: Any = None, reasoner: Any = None, **config: Any
 ) -> tuple[AgentCore, list[dict[str, Any]]]:
     """The FSM's shared core for calling one handler directly, with ``obs`` in its map;
-    ``config`` are :class:`AgentConfig` fields (survey off unless asked for). Returns the
-    core and its trace events."""
-    config.setdefault("survey_first", False)
+    ``config`` are :class:`AgentConfig` fields (no look-around before committing unless asked
+    for). Returns the core and its trace events."""
+    config.setdefault("look_before_commit", False)
     grounder = grounder if grounder is not None else ScriptedGrounder()
     reasoner = reasoner if reasoner is not None else ScriptedReasoner()
     core = AgentCore(grounder, reasoner, AgentConfig(**config))

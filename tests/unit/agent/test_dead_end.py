@@ -54,17 +54,19 @@ def test_the_room_side_of_the_line_is_never_enclosed():
     assert not region_beyond(m, np.array([-0.5, 0.0]), DOOR_XY, NORMAL).enclosed
 
 
-@pytest.mark.parametrize("seed", [1])
-def test_the_agent_recognises_the_closet_and_leaves_through_the_exit(tmp_path, seed):
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_agent_recognises_the_closet_and_does_not_stop_in_it(tmp_path, seed):
     sc = get_scenario("house-smoke-single-obstacle-v1")
     cfg = RunConfig(sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"))
     rec = run_episode(sc, seed, cfg, tmp_path)
     events = read_trace(tmp_path / "trace.jsonl")
-    dead = [e for e in events if e["type"] == "dead_end"]
-    assert dead, "the closet was not recognised"
+    closets = [e for e in events if e["type"] == "dead_end" and "enclosed" in e["reason"]]
+    assert closets, "the closet was not recognised"
     centre, _, width_m = sc.scene(seed).exit_threshold()
-    assert all(math.dist(e["center_xy"], centre) > width_m for e in dead)  # not the exit
-    assert rec.metrics is not None and rec.metrics.outcome != "false_claim"
+    assert all(math.dist(e["center_xy"], centre) > width_m for e in closets)  # not the exit
+    end_xy = rec.trajectory[-1][:2]
+    assert all(math.dist(e["center_xy"], end_xy) > 0.6 for e in closets)  # left it
+    assert rec.metrics is not None and rec.metrics.outcome != "truncated"
 
 
 def test_frontiers_lie_where_free_space_meets_unknown_space():

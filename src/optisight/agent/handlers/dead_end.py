@@ -8,7 +8,9 @@ own map whether the region it stands in beyond the threshold is enclosed
 (:func:`optisight.mapping.enclosure.region_beyond`). An enclosed region is a dead end: the
 doorway is remembered with the reason, the target is dropped and Search starts again; Find
 rejects any later target at a remembered dead end, seen from either side. An enclosed region
-is only evidence against a doorway while another may exist: when Search has run out of
+is only evidence against a doorway while another may exist: with no other doorway known, only
+a region smaller than ``dead_end_single_max_m2`` (a closet, a shower: too small to be the rest
+of a home) counts, and when Search has run out of
 candidates and exploration legs, the agent goes back through the largest enclosed region's
 doorway and claims it (:func:`fallback_dead_end`); a single opening is the best there is.
 """
@@ -41,6 +43,8 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
         ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)
         if ahead >= cfg.dead_end_ahead_m:
             return None  # open space ahead: nothing to check
+        if len(b.candidates) < 2 and _room_beyond(core, obs, door):
+            return None  # the only doorway known, with room beyond it: the best there is
         b.looked_around_at = door
         turn = Action.turn(cfg.dead_end_look_turn_deg)
         b.pending.extend(
@@ -63,6 +67,8 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
         reason = "no free space beyond the threshold (a wall, not an opening)"
     elif not region.enclosed:
         return None
+    elif len(b.candidates) < 2 and region.area_m2 >= cfg.dead_end_single_max_m2:
+        return None  # the only doorway known, with room beyond it: the best there is
     else:
         reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
     remember_dead_end(core, door, reason, obs.step, region.area_m2 if region.enclosed else 0.0)
@@ -105,7 +111,7 @@ def fallback_dead_end(core: AgentCore) -> DoorTarget | None:
     if not enclosed:
         return None
     best = max(enclosed, key=lambda d: d.enclosed_m2)
-    b.dead_ends.remove(best)
+    b.dead_ends = [d for d in b.dead_ends if d is not best]
     b.accepted_dead_end = best.door
     core.emit({"type": "dead_end_fallback", "center_xy": [float(v) for v in best.center_xy]})
     return best.door
@@ -113,3 +119,10 @@ def fallback_dead_end(core: AgentCore) -> DoorTarget | None:
 
 def _distance_m(a: np.ndarray, c: np.ndarray) -> float:
     return float(np.linalg.norm(np.asarray(a) - np.asarray(c)))
+
+
+def _room_beyond(core: AgentCore, obs: Observation, door: DoorTarget) -> bool:
+    """Whether the region beyond ``door`` on the current map (unknown counts as passable) is at
+    least ``dead_end_single_max_m2``."""
+    region = region_beyond(core.map, obs.pose.xy, door.center_xy, door.normal_xy)
+    return region.area_m2 >= core.config.dead_end_single_max_m2

@@ -125,3 +125,33 @@ def test_scan_shrinks_the_margin_to_pass_a_narrow_gap(world, kit) -> None:
     plan = plan_shrinking(core, start, goal)
     assert core.belief.margin_scale < 1.0
     assert abs(plan.waypoints_xy[:, 0] - 2.0).max() < 0.3
+
+
+def test_the_first_target_waits_for_a_look_around_that_remembers_doorways(world, kit) -> None:
+    sim = world.sim(SINGLE, FACING_EXIT)
+    obs = sim.observe()
+    rig = kit.rig(obs, grounder=make_grounder("sim-semantic"), look_before_commit=True)
+    rig.agent.belief.state = State.FIND
+    decisions, _ = kit.run(rig, sim, obs, 30, until=lambda d: d.next_state is State.NAVIGATE)
+    looks = [d for d in decisions if "before committing" in d.reason]
+    cfg = rig.agent.config
+    assert len(looks) == cfg.dead_end_look_turns
+    assert all(d.action.signed_turn_deg == cfg.dead_end_look_turn_deg for d in looks)
+    assert decisions[-1].next_state is State.NAVIGATE  # then it drives to the same target
+    assert np.linalg.norm(rig.agent.belief.door.center_xy - EXIT_XY) < 0.15
+    assert len(rig.agent.belief.candidates) == 1  # the only doorway, remembered
+
+
+def test_the_largest_enclosed_dead_end_is_taken_back_when_nothing_else_is_left(world, kit):
+    from optisight.agent.handlers.dead_end import fallback_dead_end, remember_dead_end
+
+    obs = world.observe(SINGLE, FACING_EXIT)
+    core, events = kit.core(obs)
+    door = world.door(SINGLE, FACING_EXIT)
+    closet = dataclasses.replace(door, center_xy=door.center_xy + np.array([1.5, 0.0]))
+    remember_dead_end(core, closet, "enclosed", 1, enclosed_m2=0.8)
+    remember_dead_end(core, door, "enclosed", 2, enclosed_m2=4.0)
+    remember_dead_end(core, door, "closed by glass", 3)  # closed: never taken back
+    assert fallback_dead_end(core) is door
+    assert core.belief.accepted_dead_end is door and len(core.belief.dead_ends) == 2
+    assert [e["type"] for e in events][-1] == "dead_end_fallback"
