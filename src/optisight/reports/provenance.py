@@ -68,14 +68,16 @@ class RunProvenance:
 def sensor_profile(config: Mapping[str, Any]) -> str:
     """The sensor profile a resolved run config names; ``ideal`` when it names none.
 
-    >>> sensor_profile({"sim_config": {"sensors": {"profile": "realistic"}}})
+    A recorded ``SensorConfig`` names its profile in ``name``.
+
+    >>> sensor_profile({"sim_config": {"sensors": {"name": "realistic", "depth": {}}}})
     'realistic'
     >>> sensor_profile({"sim_config": {"width": 320}})
     'ideal'
     """
     sensors = (config.get("sim_config") or {}).get("sensors")
     if isinstance(sensors, Mapping):
-        return str(sensors.get("profile", "custom"))
+        return str(sensors.get("name") or sensors.get("profile") or "custom")
     return str(sensors) if sensors else "ideal"
 
 
