@@ -96,6 +96,8 @@ class Belief:
             localizes again, or ``None`` (Find takes the best detection).
         find_box: The pixel box of a target the reasoner saw where perception proposed
             nothing; Find then only considers detections centred inside it, or ``None``.
+        find_phrase: The reasoner's phrase for such a target; Find prompts the grounder with it
+            first (an open-vocabulary grounder; depth geometry ignores prompts), or ``None``.
         offer: The marks offered with the pending or last reasoner request, or ``None`` ...
         offer_step: ... the observation step they were proposed on ...
         offer_obs: ... and that observation (a chosen mark is localized on it).
@@ -146,6 +148,7 @@ class Belief:
     looked_around_at: DoorTarget | None = None
     pursued: DoorTarget | None = None
     find_box: tuple[float, float, float, float] | None = None
+    find_phrase: str | None = None
     offer: MarkedCandidates | None = None
     offer_step: int | None = None
     offer_obs: Observation | None = None

@@ -27,6 +27,8 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
         return core.act(F, F, Action.tilt(0.0), "level the camera to look")
     pursuing = b.pursued is not None
     prompts = CANDIDATE_PROMPTS if pursuing else DOOR_PROMPTS
+    if b.find_phrase and not pursuing:
+        prompts = (b.find_phrase, *DOOR_PROMPTS)
     dets = [d for d in core.detect(obs, prompts, candidates=pursuing) if d.score > 0]
     det, target = pick_for_find(core, obs, dets)
     if det is not None:
@@ -50,7 +52,8 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
             b.find_failures += 1
             b.find_fail_xy = obs.pose.xy
             return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
-        b.door, b.pursued, b.find_box, b.unlocalized_scans = door, None, None, 0
+        b.door, b.pursued, b.find_box, b.find_phrase = door, None, None, None
+        b.unlocalized_scans = 0
         b.relocalized_at_step = obs.step
         b.remember_candidate(door, cfg.dead_end_radius_m)
         b.tried.append(door.center_xy.copy())
@@ -61,7 +64,7 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
         return core.goto(F, State.SCAN, "target localized in 3D")
     if b.find_pass >= cfg.find_passes:
         b.reset_find()
-        b.pursued, b.find_box = None, None
+        b.pursued, b.find_box, b.find_phrase = None, None, None
         b.find_failures += 1
         b.find_fail_xy = obs.pose.xy
         return core.goto(F, State.SEARCH, "target not confirmed; back to Search")

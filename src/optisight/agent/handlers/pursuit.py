@@ -74,14 +74,16 @@ def chosen_detection(
 
 def pursued_from(core: AgentCore, obs: Observation, reply: Reply) -> DoorTarget | None:
     """The 3D candidate a reply chose (its mark or box among the offered detections); a box
-    that no offered detection matches is kept for Find (:attr:`Belief.find_box`)."""
+    that no offered detection matches, and the reply's phrase, are kept for Find
+    (:attr:`Belief.find_box`, :attr:`Belief.find_phrase`)."""
     b, cfg = core.belief, core.config
     size = (obs.intrinsics.width, obs.intrinsics.height)
     det = chosen_detection(b.offer, reply, size, cfg.mark_box_iou)
-    b.find_box = None
+    b.find_box, b.find_phrase = None, None
     if det is None:
         if reply.target_box is not None:
             b.find_box = box_to_pixels(reply.target_box, size)
+        b.find_phrase = reply.target_phrase
         return None
     # The offer was made on the asked view: localize on that pose (the reply may arrive later).
     return localize_door(det, b.offer_obs or obs, core.localization)

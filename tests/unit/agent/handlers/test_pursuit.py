@@ -155,3 +155,13 @@ def test_the_largest_enclosed_dead_end_is_taken_back_when_nothing_else_is_left(w
     assert fallback_dead_end(core) is door
     assert core.belief.accepted_dead_end is door and len(core.belief.dead_ends) == 2
     assert [e["type"] for e in events][-1] == "dead_end_fallback"
+
+
+def test_a_phrase_for_an_unproposed_target_prompts_find(world, kit) -> None:
+    obs = world.observe(SINGLE, FACING_EXIT)
+    reply = kit.reply(True, target_phrase="the green door")
+    rig = kit.rig(obs, grounder=kit.Grounder([]), reasoner=kit.Reasoner([reply]))
+    assert rig.agent.act(obs, None).next_state is State.FIND
+    rig.agent.act(obs, None)  # the first Find pass
+    _, prompts = rig.grounder.calls[-1]
+    assert prompts[0] == "the green door" and "doorway" in prompts
