@@ -2,14 +2,21 @@
 
 States (paper, Methodology), one handler module each in :mod:`optisight.agent.handlers`:
 **Search** asks the reasoner whether the target is visible and what to do, sweeping 9 x 10 deg
-between decision points (and, beyond the paper, exploring toward open, unvisited space after a
-full turn); **Find** localizes the doorway with the grounder in up to three passes from slightly
-different views and fuses them in 3D; **Scan** tilts the camera down 40 deg, maps the floor and
-plans a direct or bypass route with a 0.50 m margin; **Navigate** follows the waypoints with
+between decision points (after every sweep when the reasoner is a VLM, the paper's schedule;
+else when perception flags a new candidate) and, beyond the paper, revisiting remembered
+doorways and exploring after a full turn. The grounder's candidates are drawn on the image as
+numbered marks (set-of-marks); the reply's mark, or its box or phrase, picks the candidate the
+FSM pursues. **Find** localizes that candidate in up to three passes from slightly different
+views and fuses them in 3D (before the first commitment it looks around once for other
+doorways). **Scan** re-localizes the target in the current view (so odometry drift does not
+accumulate), tilts the camera down 40 deg, maps the floor and plans a direct or bypass route
+with a 0.50 m margin, shrinking it before it gives up. **Navigate** follows the waypoints with
 proportional steering, re-scanning every 15 control steps, and declares success once it
-believes it is 0.5 m past the threshold; **Recover** backs off after a collision (marking it as
-an obstacle), asks the reasoner to re-establish the objective, escalates and never retries a
-blocked route unchanged.
+believes it is 0.5 m past the threshold and the space beyond is not a dead end. **Recover**
+backs off after a collision (marking it as an obstacle; a pane depth does not see when the map
+shows nothing there), asks the reasoner at every recovery and follows its reply (another
+candidate, a turn, give the target up), and never retries a blocked route unchanged; a target
+that is no longer re-localized where it should be seen is lost and enters Recover.
 
 Each handler takes the observation and returns a :class:`~optisight.agent.base.Decision` with
 its reason; the episode loop logs every decision and transition. The grounder and reasoner are
