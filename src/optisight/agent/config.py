@@ -80,6 +80,10 @@ class AgentConfig:
             distance), metres.
         explore_visit_penalty_m: Score penalty per visit of that cell, metres of free space.
         explore_stop_short_m: An exploration leg stops this short of the free distance, metres.
+        explore_sweep_deg: After an exploration leg, with a reasoner that is not a VLM, each
+            sweep rotation turns this much (the paper's 10 deg steps are a VLM's decision
+            points; the grounder needs far fewer views: 30 deg steps still overlap each
+            79 deg view by more than half), degrees.
         explore_frontiers: Explore toward frontiers of the agent's map (see
             :mod:`optisight.agent.handlers.explore`); the heading legs remain the fallback.
             Off by default: it changes the paper24 records of the five episodes that explore
@@ -201,6 +205,7 @@ class AgentConfig:
     explore_probe_m: float = 1.5
     explore_visit_penalty_m: float = 0.5
     explore_stop_short_m: float = 0.6
+    explore_sweep_deg: float = 30.0
     explore_frontiers: bool = False
     frontier_size_cap_m: float = 2.0
     frontier_min_distance_m: float = 0.5

@@ -124,13 +124,17 @@ def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
 
 
 def sweep_turn(core: AgentCore) -> Decision:
-    """One rotation of the scan sweep."""
+    """One rotation of the scan sweep (``explore_sweep_deg`` after an exploration leg when the
+    reasoner is not a VLM)."""
     b, cfg = core.belief, core.config
     b.sweep_turns_left -= 1
-    b.turned_deg += cfg.search_turn_deg
+    step_deg = cfg.search_turn_deg
+    if b.explore_legs > 0 and not core.reasoner.uses_vlm:  # no VLM decision points to keep
+        step_deg = max(step_deg, cfg.explore_sweep_deg)
+    b.turned_deg += step_deg
     sign = 1.0 if cfg.search_left_first else -1.0
     done = cfg.search_turns_per_sweep - b.sweep_turns_left
-    turn = Action.turn(sign * cfg.search_turn_deg)
+    turn = Action.turn(sign * step_deg)
     return core.act(S, S, turn, f"scan sweep: {done}/{cfg.search_turns_per_sweep}")
 
 

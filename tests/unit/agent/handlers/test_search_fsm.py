@@ -83,6 +83,18 @@ def test_search_sweeps_in_10_degree_turns_when_nothing_is_visible(
     assert all(prompts in (DOOR_PROMPTS, CANDIDATE_PROMPTS) for _, prompts in rig.grounder.calls)
 
 
+@pytest.mark.parametrize(("uses_vlm", "step_deg"), [(False, 30.0), (True, 10.0)])
+def test_after_an_exploration_leg_sweeps_are_coarser_without_a_vlm(
+    world, kit, uses_vlm, step_deg
+) -> None:
+    sim = world.sim(TURN, TURN_FACING_WALL)
+    rig = kit.rig(sim.observe(), reasoner=kit.Reasoner(uses_vlm=uses_vlm))
+    rig.agent.act(sim.observe(), None)  # the first view: a decision point
+    rig.agent.belief.explore_legs = 1
+    decisions, _ = kit.run(rig, sim, sim.observe(), 3)
+    assert [d.action for d in decisions] == [Action.turn(step_deg)] * 3
+
+
 @pytest.mark.parametrize(("every_sweep", "asks"), [(False, 1), (True, 2)])
 def test_search_asks_again_after_a_sweep_only_when_configured(
     world, kit, every_sweep, asks
