@@ -43,8 +43,9 @@ class AgentConfig:
         search_marks: Offer the grounder's candidates to the reasoner as numbered marks
             (set-of-marks) and pursue the mark it chooses.
         max_marks: At most this many marks per image.
-        mark_box_iou: A reply's ``target_box`` picks the offered detection it overlaps by at
-            least this IoU (when it names no mark).
+        mark_box_iou: A reply's ``target_box`` picks the offered detection it overlaps most,
+            by at least this IoU (when it names no mark; a VLM's boxes are rough, and two
+            doorways' boxes rarely overlap at all).
         pursue_radius_m: Find localizes the pursued candidate again only within this distance
             of where it was chosen, metres (half the spacing of two doorways: a door width
             plus the wall between them is at least 1 m).
@@ -178,7 +179,7 @@ class AgentConfig:
     look_before_commit: bool = True
     search_marks: bool = True
     max_marks: int = 6
-    mark_box_iou: float = 0.3
+    mark_box_iou: float = 0.1
     pursue_radius_m: float = 0.5
     relocalize_radius_m: float = 0.5
     target_lost_scans: int = 3

@@ -16,8 +16,13 @@ def test_the_heuristic_reasoners_grounder_calls_are_counted(tmp_path: Path) -> N
     events = read_trace(tmp_path / "trace.jsonl")
     fsm_calls = sum(1 for e in events if e["type"] == "grounder_call")
     replies = [e for e in events if e["type"] == "reasoner_reply"]
+    requests = [e for e in events if e["type"] == "reasoner_request"]
     reasoner_calls = sum(r["grounder_calls"] for r in replies)
-    assert replies and reasoner_calls == len(replies)  # the heuristic asks once per reply
+    # the heuristic answers from the offered marks, and asks the grounder itself only when
+    # the request carried none
+    unmarked = sum(1 for q in requests if not q["marks"])
+    assert replies and len(requests) == len(replies) and reasoner_calls == unmarked
+    assert any(q["marks"] for q in requests)
     assert all(r["api_version"] == "2" for r in replies)
     assert record.metrics.grounder_calls == fsm_calls + reasoner_calls
 

@@ -53,7 +53,7 @@ def test_a_realistic_frame_is_rendered_with_the_realistic_sensor_models() -> Non
         assert [m.box_xyxy for m in r.marks] == [m.box_xyxy for m in i.marks]
 
 
-def test_an_opening_the_realistic_depth_misses_is_still_marked_from_the_exact_view() -> None:
+def test_an_opening_in_invalid_realistic_depth_is_marked_as_from_the_exact_view() -> None:
     config = BenchConfig(suites=("house-smoke",), seeds=(0,), frames=0, width=128, height=96)
     spec = next(
         s for s in frame_specs(config) if s.frame_id == "house-smoke-two-obstacles-v1_s0_p35_h3"
@@ -65,12 +65,13 @@ def test_an_opening_the_realistic_depth_misses_is_still_marked_from_the_exact_vi
         renderer.close()
     from_sensor_depth, _, _ = marks_and_truth(obs)
     marks, truth, _ = marks_and_truth(obs, exact)
-    assert len(from_sensor_depth) < len(marks)  # invalid (0) depth read as an occluder
+    # invalid (0) depth is no occluder: the frame's own depth agrees with the exact view
+    assert [m.box_xyxy for m in from_sensor_depth] == [m.box_xyxy for m in marks]
     assert truth == marks_and_truth(exact)[1]
     assert [m.box_xyxy for m in marks] == [m.box_xyxy for m in marks_and_truth(exact)[0]]
 
 
-def test_an_exit_behind_glass_counts_as_visible_though_the_ideal_depth_sees_the_pane() -> None:
+def test_an_exit_behind_glass_counts_as_visible_though_the_ideal_depth_hits_the_pane() -> None:
     config = BenchConfig(suites=("paper24",), seeds=(0,), frames=0, width=128, height=96)
     spec = next(
         s for s in frame_specs(config) if s.frame_id == "exit-reflective-surface-03-v1_s0_p00_h0"
@@ -81,7 +82,9 @@ def test_an_exit_behind_glass_counts_as_visible_though_the_ideal_depth_sees_the_
         obs, exact = renderer.render(spec, "ideal"), renderer.render(spec, "exact")
     finally:
         renderer.close()
-    assert not marks_and_truth(obs)[1].visible  # the pane is solid in the ideal depth image
+    assert np.isfinite(obs.depth_m).any()
+    # the pane is solid in the ideal depth image, but glass pixels hide nothing
+    assert marks_and_truth(obs)[1].visible
     marks, truth, _ = marks_and_truth(obs, exact)
     assert truth.visible and truth.mark in [m.id for m in marks]
 

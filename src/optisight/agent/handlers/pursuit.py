@@ -137,8 +137,13 @@ def pick_for_find(
     """
     b, cfg = core.belief, core.config
     if b.pursued is None:
-        if b.find_box is not None:  # the reasoner saw it there; perception proposed nothing
-            dets = [d for d in dets if _centre_inside(d.box_xyxy, b.find_box)]
+        box = b.find_box
+        if box is not None:  # the reasoner saw it there; perception proposed nothing
+            dets = [
+                d
+                for d in dets
+                if _centre_inside(d.box_xyxy, box) or box_iou(d.box_xyxy, box) >= cfg.mark_box_iou
+            ]
         for det in dets:
             target = localize_door(det, obs, core.localization)
             if target is None or target.partial:

@@ -101,8 +101,11 @@ def after_full_turn(core: AgentCore, obs: Observation) -> Decision:
 
 def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
     """Face the nearest remembered doorway that is neither a known dead end nor already tried,
-    and localize it again (Find)."""
+    and localize it again (Find). Not with a VLM: perception's candidates are the heuristic's
+    own evidence, but they do not override what a VLM judged of the same views."""
     b, cfg = core.belief, core.config
+    if core.reasoner.uses_vlm:
+        return None
     best, best_d = None, math.inf
     for c in b.candidates:
         if b.dead_end_near(c.center_xy, cfg.dead_end_radius_m, obs.pose.xy) is not None:
