@@ -109,7 +109,8 @@ def _floor_xy(observation: Observation, det: Detection, distance_m: float | None
     return p[0, :2]
 
 
-def _iou(a: Sequence[float], b: Sequence[float]) -> float:
+def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
+    """Intersection over union of two xyxy boxes."""
     ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
     iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
     inter = ix * iy
@@ -188,7 +189,7 @@ def marks_from_detections(
         x0, y0, x1, y1 = det.box_xyxy
         if x1 - x0 < min_box_px or y1 - y0 < min_box_px:
             continue
-        if any(_iou(det.box_xyxy, c.box_xyxy) > 0.5 for c, _ in chosen):
+        if any(box_iou(det.box_xyxy, c.box_xyxy) > 0.5 for c, _ in chosen):
             continue
         chosen.append((det, kind))
         if len(chosen) >= max_marks:

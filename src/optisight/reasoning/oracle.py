@@ -89,7 +89,7 @@ class OpeningView:
         return float(inside.mean())
 
 
-def _quad_samples(corners_world: np.ndarray, grid: int) -> np.ndarray:
+def quad_samples(corners_world: np.ndarray, grid: int = 9) -> np.ndarray:
     """``(grid*grid, 3)`` points spread over a quad (bilinear, inset from the edges)."""
     bl, br, tr, tl = (np.asarray(c, dtype=float) for c in corners_world)
     t = (np.arange(grid) + 0.5) / grid
@@ -112,7 +112,7 @@ def opening_view(
     gt = observation.ground_truth
     T_true = gt.T_world_camera_true if gt is not None else None
     T_camera_world = invert_transform(observation.T_world_camera if T_true is None else T_true)
-    p_cam = transform_points(T_camera_world, _quad_samples(opening.corners_world, grid))
+    p_cam = transform_points(T_camera_world, quad_samples(opening.corners_world, grid))
     uv, behind = project(observation.intrinsics, p_cam)
     k = observation.intrinsics
     col, row = np.round(uv[:, 0]).astype(int), np.round(uv[:, 1]).astype(int)

@@ -21,7 +21,7 @@ import numpy as np
 
 from optisight.agent.handlers.core import AgentCore
 from optisight.perception.base import DOOR_PROMPTS
-from optisight.perception.candidates import MarkedCandidates, propose_marks
+from optisight.perception.candidates import MarkedCandidates, box_iou, propose_marks
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.localization import localize_door
 from optisight.reasoning.schema import Reply, box_to_pixels
@@ -92,15 +92,6 @@ def pursued_from(core: AgentCore, obs: Observation, reply: Reply) -> DoorTarget 
 def _centre_inside(box: Sequence[float], outer: Sequence[float]) -> bool:
     u, v = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
     return outer[0] <= u <= outer[2] and outer[1] <= v <= outer[3]
-
-
-def box_iou(a: Sequence[float], c: Sequence[float]) -> float:
-    """Intersection over union of two xyxy boxes."""
-    ix = max(0.0, min(a[2], c[2]) - max(a[0], c[0]))
-    iy = max(0.0, min(a[3], c[3]) - max(a[1], c[1]))
-    inter = ix * iy
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (c[2] - c[0]) * (c[3] - c[1]) - inter
-    return inter / union if union > 0 else 0.0
 
 
 def localized(core: AgentCore, obs: Observation, dets: Sequence[Detection]) -> list[DoorTarget]:

@@ -37,7 +37,7 @@ import numpy as np
 from optisight.errors import ConfigError
 from optisight.geometry.camera import invert_transform, project, transform_points
 from optisight.perception.candidates import depth_facts
-from optisight.reasoning.oracle import OpeningView, exit_opening, opening_view
+from optisight.reasoning.oracle import OpeningView, exit_opening, opening_view, quad_samples
 from optisight.sim.sensors.config import SensorConfig
 from optisight.types import Mark, Observation, OpeningTruth
 
@@ -75,16 +75,6 @@ class Truth:
     bearing_left_deg: float
 
 
-def _quad_samples(corners_world: np.ndarray, grid: int = 9) -> np.ndarray:
-    """``(grid*grid, 3)`` points spread over a quad (bilinear, inset from the edges)."""
-    bl, br, tr, tl = (np.asarray(c, dtype=float) for c in corners_world)
-    t = (np.arange(grid) + 0.5) / grid
-    a, b = np.meshgrid(t, t, indexing="xy")
-    bottom = bl[None, None] + a[..., None] * (br - bl)[None, None]
-    top = tl[None, None] + a[..., None] * (tr - tl)[None, None]
-    return (bottom + b[..., None] * (top - bottom)).reshape(-1, 3)
-
-
 def mirror_shows(
     obs: Observation, mirror: OpeningTruth, mirror_box: tuple[float, ...], doorway: OpeningTruth
 ) -> bool:
@@ -103,7 +93,7 @@ def mirror_shows(
     normal = normal / np.linalg.norm(normal)
     camera_w = obs.T_world_camera[:3, 3]
     cam_side = float(np.dot(camera_w - corners[0], normal))
-    points = _quad_samples(doorway.corners_world)
+    points = quad_samples(doorway.corners_world)
     side = (points - corners[0]) @ normal
     points = points[side * cam_side > 0]  # only what stands on the camera's side of the mirror
     if len(points) == 0:
