@@ -32,9 +32,10 @@ def _mean(values: list[float]) -> float | None:
     return round(sum(values) / len(values), 4) if values else None
 
 
-def folder_figures(run_dir: Path) -> dict[str, Any]:
-    """Per-category and overall figures of one evaluation folder."""
-    records = load_records(run_dir)
+def folder_figures(run_dir: Path, runs: int | None = None) -> dict[str, Any]:
+    """Per-category and overall figures of one evaluation folder (seeds below ``runs`` only,
+    when given: folders that hold more seeds are compared on the same ones)."""
+    records = [r for r in load_records(run_dir) if runs is None or r.seed < runs]
     if not records:
         raise SystemExit(f"{run_dir}: no episode records (results.jsonl); run optisight eval first")
     causes = diagnose_run(run_dir, records)
@@ -72,9 +73,10 @@ def folder_figures(run_dir: Path) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folders", nargs="+", type=Path, help="evaluation folders to compare")
+    parser.add_argument("--runs", type=int, help="only seeds 0 .. RUNS-1 of every folder")
     parser.add_argument("--json", action="store_true", help="print JSON only")
     args = parser.parse_args(argv)
-    figures = [folder_figures(f) for f in args.folders]
+    figures = [folder_figures(f, args.runs) for f in args.folders]
     first = figures[0]["categories"]
     gains = {
         fig["folder"]: {
@@ -84,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         }
         for fig in figures[1:]
     }
-    result = {"folders": figures, "gain_over_first": gains}
+    result = {"runs": args.runs, "folders": figures, "gain_over_first": gains}
     if args.json:
         json.dump(result, sys.stdout, indent=2)
         print()
