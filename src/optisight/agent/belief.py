@@ -21,20 +21,30 @@ class DeadEnd:
     """A doorway that leads into a dead end.
 
     Attributes:
-        center_xy: Its threshold centre (world, metres).
-        normal_xy: The normal it was approached along (pointing away from the start room).
+        door: The target it was (its normal points away from the start room); kept to go back
+            to it when nothing else is left.
         reason: Why it is a dead end.
-        width_m: Its clear width, metres.
         enclosed_m2: Area of the enclosed region seen beyond it (0: closed, not enclosed).
-        door: The target it was (kept to go back to it when nothing else is left).
     """
 
-    center_xy: np.ndarray
-    normal_xy: np.ndarray
+    door: DoorTarget
     reason: str
-    width_m: float = 0.0
     enclosed_m2: float = 0.0
-    door: DoorTarget | None = None
+
+    @property
+    def center_xy(self) -> np.ndarray:
+        """Its threshold centre (world, metres)."""
+        return self.door.center_xy
+
+    @property
+    def normal_xy(self) -> np.ndarray:
+        """The normal it was approached along."""
+        return self.door.normal_xy
+
+    @property
+    def width_m(self) -> float:
+        """Its clear width, metres."""
+        return float(self.door.width_m)
 
     def hides(self, from_xy: np.ndarray, target_xy: np.ndarray) -> bool:
         """Whether the line of sight from ``from_xy`` to ``target_xy`` passes through this
@@ -99,8 +109,8 @@ class Belief:
         find_phrase: The reasoner's phrase for such a target; Find prompts the grounder with it
             first (an open-vocabulary grounder; depth geometry ignores prompts), or ``None``.
         offer: The marks offered with the pending or last reasoner request, or ``None`` ...
-        offer_step: ... the observation step they were proposed on ...
-        offer_obs: ... and that observation (a chosen mark is localized on it).
+        offer_obs: ... and the observation they were proposed on (a chosen mark is localized
+            on it).
         bumps: Obstacles found only by bumping into them (glass: invisible to depth), as
             world segments ``(a_xy, b_xy)``; they are re-marked on the map after every frame.
         unlocalized_scans: Scans in a row that did not re-localize the target.
@@ -150,7 +160,6 @@ class Belief:
     find_box: tuple[float, float, float, float] | None = None
     find_phrase: str | None = None
     offer: MarkedCandidates | None = None
-    offer_step: int | None = None
     offer_obs: Observation | None = None
     bumps: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
     unlocalized_scans: int = 0
@@ -174,7 +183,7 @@ class Belief:
         """The remembered dead end whose threshold centre lies within ``radius_m`` of ``xy``,
         or (given the viewpoint ``from_xy``) through whose opening ``xy`` was seen."""
         for d in self.dead_ends:
-            if float(np.linalg.norm(np.asarray(xy, dtype=float) - d.center_xy)) < radius_m:
+            if distance_m(xy, d.center_xy) < radius_m:
                 return d
             if from_xy is not None and d.hides(from_xy, xy):
                 return d
@@ -192,6 +201,11 @@ class Belief:
     def reset_find(self) -> None:
         """Forget the passes of the current Find visit."""
         self.find_targets, self.find_pass = [], 0
+
+
+def distance_m(a: np.ndarray, c: np.ndarray) -> float:
+    """Euclidean distance between two world points, metres."""
+    return float(np.linalg.norm(np.asarray(a, dtype=float) - np.asarray(c, dtype=float)))
 
 
 def signed_distance_past(door: DoorTarget, xy: np.ndarray) -> float:

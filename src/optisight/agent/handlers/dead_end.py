@@ -19,10 +19,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from optisight.agent.base import Decision, State
-from optisight.agent.belief import DeadEnd
+from optisight.agent.belief import DeadEnd, distance_m
 from optisight.agent.handlers.core import AgentCore
 from optisight.mapping.enclosure import region_beyond
 from optisight.perception.door_target import DoorTarget
@@ -36,7 +34,7 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
     if not cfg.dead_end_check or door is None:
         return None
     taken = b.accepted_dead_end
-    if taken is not None and _distance_m(taken.center_xy, door.center_xy) < cfg.dead_end_radius_m:
+    if taken is not None and distance_m(taken.center_xy, door.center_xy) < cfg.dead_end_radius_m:
         return None  # taken back when nothing else was left
     if b.looked_around_at is not door:
         heading = float(math.atan2(door.normal_xy[1], door.normal_xy[0]))
@@ -82,16 +80,7 @@ def remember_dead_end(
 ) -> None:
     """Remember ``door`` as a dead end with ``reason`` (and trace it); ``enclosed_m2`` is the
     area of the enclosed region beyond it (0 for a closed doorway)."""
-    core.belief.dead_ends.append(
-        DeadEnd(
-            door.center_xy.copy(),
-            door.normal_xy.copy(),
-            reason,
-            float(door.width_m),
-            float(enclosed_m2),
-            door,
-        )
-    )
+    core.belief.dead_ends.append(DeadEnd(door, reason, float(enclosed_m2)))
     core.emit(
         {
             "type": "dead_end",
@@ -107,7 +96,7 @@ def fallback_dead_end(core: AgentCore) -> DoorTarget | None:
     """The doorway of the largest enclosed region found, taken back as the target once nothing
     else is left (it is then claimed without a second check), or ``None``."""
     b = core.belief
-    enclosed = [d for d in b.dead_ends if d.enclosed_m2 > 0 and d.door is not None]
+    enclosed = [d for d in b.dead_ends if d.enclosed_m2 > 0]
     if not enclosed:
         return None
     best = max(enclosed, key=lambda d: d.enclosed_m2)
@@ -115,10 +104,6 @@ def fallback_dead_end(core: AgentCore) -> DoorTarget | None:
     b.accepted_dead_end = best.door
     core.emit({"type": "dead_end_fallback", "center_xy": [float(v) for v in best.center_xy]})
     return best.door
-
-
-def _distance_m(a: np.ndarray, c: np.ndarray) -> float:
-    return float(np.linalg.norm(np.asarray(a) - np.asarray(c)))
 
 
 def _room_beyond(core: AgentCore, obs: Observation, door: DoorTarget) -> bool:

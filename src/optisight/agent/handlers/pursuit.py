@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from optisight.agent.belief import distance_m
 from optisight.agent.handlers.core import AgentCore
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.perception.candidates import MarkedCandidates, box_iou, propose_marks
@@ -112,7 +113,7 @@ def nearest(targets: Sequence[DoorTarget], xy: np.ndarray, radius_m: float) -> i
     """The index of the target whose centre lies nearest ``xy`` within ``radius_m``."""
     best, best_d = None, radius_m
     for i, t in enumerate(targets):
-        d = float(np.linalg.norm(t.center_xy - xy))
+        d = distance_m(t.center_xy, xy)
         if d < best_d:
             best, best_d = i, d
     return best
@@ -146,7 +147,7 @@ def pick_for_find(
         target = localize_door(det, obs, core.localization)
         if target is None:
             continue
-        if float(np.linalg.norm(target.center_xy - b.pursued.center_xy)) < cfg.pursue_radius_m:
+        if distance_m(target.center_xy, b.pursued.center_xy) < cfg.pursue_radius_m:
             return det, None if target.partial else target
     return None, None
 
@@ -177,7 +178,7 @@ def relocalize(core: AgentCore, obs: Observation) -> bool:
         {
             "type": "door_relocalized",
             "step": obs.step,
-            "shift_m": round(float(np.linalg.norm(new.center_xy - door.center_xy)), 3),
+            "shift_m": round(distance_m(new.center_xy, door.center_xy), 3),
             "center_xy": [float(v) for v in new.center_xy],
         }
     )
@@ -189,7 +190,7 @@ def door_candidates(core: AgentCore, obs: Observation) -> list[Detection]:
     one it localizes is remembered across views, whatever the reasoner makes of it."""
     b, cfg = core.belief, core.config
     if cfg.search_marks:
-        b.offer, b.offer_step, b.offer_obs = offer_marks(core, obs), obs.step, obs
+        b.offer, b.offer_obs = offer_marks(core, obs), obs
         found: list[Detection] = list(b.offer.detections.values())
     else:
         found = core.detect(obs, DOOR_PROMPTS)

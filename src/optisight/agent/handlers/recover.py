@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from optisight.agent.base import Decision, State
-from optisight.agent.belief import route_signature
+from optisight.agent.belief import distance_m, route_signature
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.dead_end import remember_dead_end
 from optisight.agent.handlers.pursuit import offer_marks, pursued_from
@@ -72,11 +72,7 @@ def _mark_collision(core: AgentCore, obs: Observation, last: StepResult) -> None
     if door is None or backward or not _in_doorway(core, door, contact):
         return
     b.threshold_hits.append(door.center_xy.copy())
-    hits = sum(
-        1
-        for xy in b.threshold_hits
-        if float(np.linalg.norm(xy - door.center_xy)) < cfg.dead_end_radius_m
-    )
+    hits = sum(distance_m(xy, door.center_xy) < cfg.dead_end_radius_m for xy in b.threshold_hits)
     if unseen or hits >= cfg.threshold_bumps:
         what = "a pane depth does not see (glass)" if unseen else "something in the opening"
         reason = f"closed by {what}: {hits} collision(s) at the threshold"
@@ -119,7 +115,7 @@ def handle_recover(core: AgentCore, obs: Observation) -> Decision:
     if cfg.reasoner_in_recover:
         if b.reasoner_ticket is None:
             b.offer = offer_marks(core, obs) if cfg.search_marks else None
-            b.offer_step, b.offer_obs = obs.step, obs
+            b.offer_obs = obs
         marks = b.offer.marks if b.offer is not None else ()
         reply = core.ask(R, obs, marks, reason=b.recover_reason, attempt=b.recoveries)
         if reply is None:
@@ -129,7 +125,9 @@ def handle_recover(core: AgentCore, obs: Observation) -> Decision:
         b.door = None
     chosen = pursued_from(core, obs, reply) if reply is not None else None
     door = b.door
-    far_m = math.inf if door is None or chosen is None else _distance(chosen, door)
+    far_m = (
+        math.inf if door is None or chosen is None else distance_m(chosen.center_xy, door.center_xy)
+    )
     if chosen is not None and far_m > cfg.pursue_radius_m:
         b.door, b.pursued = None, chosen
         b.reset_find()
@@ -148,7 +146,3 @@ def handle_recover(core: AgentCore, obs: Observation) -> Decision:
         turn = Action.turn(sign * cfg.reasoner_turn_deg)
         b.pending.append((turn, f"reasoner: {reply.reasoning}"))
     return core.goto(R, State.SEARCH, "target lost: search again")
-
-
-def _distance(a: DoorTarget, c: DoorTarget) -> float:
-    return float(np.linalg.norm(a.center_xy - c.center_xy))

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from optisight.agent.base import Decision, State
+from optisight.agent.belief import distance_m
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.dead_end import fallback_dead_end
 from optisight.agent.handlers.explore import start_frontier_leg, step_frontier_leg
@@ -39,7 +40,7 @@ def handle_search(core: AgentCore, obs: Observation) -> Decision:
         b.asked_views.append((obs.pose.x_m, obs.pose.y_m, obs.pose.yaw_rad))
         if not cfg.search_marks:
             b.offer = None
-        elif b.offer_step != obs.step:
+        elif b.offer_obs is None or b.offer_obs.step != obs.step:
             door_candidates(core, obs)
     marks = b.offer.marks if b.offer is not None else ()
     reply = core.ask(S, obs, marks, turned_deg=round(b.turned_deg))
@@ -110,9 +111,9 @@ def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
     for c in b.candidates:
         if b.dead_end_near(c.center_xy, cfg.dead_end_radius_m, obs.pose.xy) is not None:
             continue
-        if any(float(np.linalg.norm(c.center_xy - t)) < cfg.pursue_radius_m for t in b.tried):
+        if any(distance_m(c.center_xy, t) < cfg.pursue_radius_m for t in b.tried):
             continue
-        d = float(np.linalg.norm(c.center_xy - obs.pose.xy))
+        d = distance_m(c.center_xy, obs.pose.xy)
         if d < best_d:
             best, best_d = c, d
     if best is None:

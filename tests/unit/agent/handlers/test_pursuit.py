@@ -15,6 +15,7 @@ from optisight.agent.handlers.recover import enter_recover
 from optisight.agent.handlers.scan import plan_shrinking
 from optisight.errors import PlanningError
 from optisight.perception.base import make_grounder
+from optisight.perception.door_target import DoorTarget
 from optisight.reasoning.schema import box_from_pixels
 from optisight.types import Action, Pose
 
@@ -76,7 +77,10 @@ def test_find_ignores_a_detection_far_from_the_pursued_candidate(world, kit) -> 
     ],
 )
 def test_what_is_seen_through_a_dead_end_lies_in_it(from_xy, target_xy, hidden) -> None:
-    dead = DeadEnd(np.zeros(2), np.array([0.0, 1.0]), "closet", width_m=0.9)
+    door = DoorTarget(
+        np.zeros(2), np.array([0.0, 1.0]), 0.9, 2.1, np.array([0.0, 0.5]), 1.0, 0, "t"
+    )
+    dead = DeadEnd(door, "closet")
     assert dead.hides(np.array(from_xy), np.array(target_xy)) is hidden
 
 
