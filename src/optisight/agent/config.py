@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from optisight.errors import ConfigError
-from optisight.mapping import ObstacleMapConfig
+from optisight.mapping import LocalizerConfig, ObstacleMapConfig
 from optisight.planning import ControllerConfig, PlannerConfig
 
 log = logging.getLogger(__name__)
@@ -163,6 +163,8 @@ class AgentConfig:
         reasoner_in_recover: Ask the reasoner to re-establish the objective in Recover.
         async_reasoning: Run reasoner requests in the background while scanning.
         map: Local obstacle map settings (safety margin 0.50 m).
+        localizer: Scan-to-map correction of the odometry (see
+            :mod:`optisight.mapping.localizer`).
         planner: Waypoint planner settings.
         controller: Proportional controller settings.
     """
@@ -260,6 +262,7 @@ class AgentConfig:
     reasoner_in_recover: bool = True
     async_reasoning: bool = False
     map: ObstacleMapConfig = field(default_factory=ObstacleMapConfig)
+    localizer: LocalizerConfig = field(default_factory=LocalizerConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
 
@@ -300,6 +303,7 @@ class AgentConfig:
         d = {k: v for k, v in d.items() if k not in REMOVED_FIELDS}
         for key, sub in (
             ("map", ObstacleMapConfig),
+            ("localizer", LocalizerConfig),
             ("planner", PlannerConfig),
             ("controller", ControllerConfig),
         ):

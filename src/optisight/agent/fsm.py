@@ -34,7 +34,7 @@ from optisight.agent.config import AgentConfig
 from optisight.agent.handlers import HANDLERS, AgentCore, enter_recover
 from optisight.agent.handlers.recover import mark_bumps
 from optisight.agent.registry import PolicyContext
-from optisight.mapping import ObstacleMap
+from optisight.mapping import Localizer, ObstacleMap
 from optisight.perception.base import Grounder
 from optisight.planning import WaypointFollower
 from optisight.reasoning.base import Reasoner
@@ -56,7 +56,9 @@ class OptiSightAgent:
         self, grounder: Grounder, reasoner: Reasoner, config: AgentConfig | None = None
     ) -> None:
         self.core = AgentCore(grounder, reasoner, config or AgentConfig())
+        self.localizer = Localizer(self.core.config.localizer)
         self._integrated_step = -1
+        self._corrected: Observation | None = None
 
     @property
     def config(self) -> AgentConfig:
@@ -84,7 +86,9 @@ class OptiSightAgent:
         """Start an episode."""
         core = self.core
         core.start(instruction, emit)
+        self.localizer.reset()
         self._integrated_step = -1
+        self._corrected = None
         emit(
             {
                 "type": "agent_config",
@@ -102,7 +106,7 @@ class OptiSightAgent:
         """One FSM tick: integrate the frame, handle a collision, drain queued actions, or run
         the current state's handler."""
         core, b = self.core, self.core.belief
-        self.integrate(observation)
+        observation = self.integrate(observation)
         if last is not None and last.collided and b.state is not State.RECOVER:
             b.pending.clear()
             return enter_recover(core, b.state, "collision", observation, last)
@@ -111,14 +115,28 @@ class OptiSightAgent:
             return core.act(b.state, b.state, action, reason)
         return HANDLERS[b.state](core, observation)
 
-    def integrate(self, observation: Observation) -> None:
-        """Enter the frame into the map and the visit counts (once per frame)."""
-        if observation.step != self._integrated_step:
-            self.core.map.integrate(observation)
-            if self.core.belief.bumps:  # depth sees through them: keep them on the map
-                mark_bumps(self.core, self.core.belief.bumps)
-            self.core.belief.visit(observation.pose, self.core.config.visit_cell_m)
+    def integrate(self, observation: Observation) -> Observation:
+        """Register the frame against the map (correcting the odometry), enter it into the map
+        and the visit counts (once per frame); returns it in the corrected frame."""
+        if observation.step != self._integrated_step or self._corrected is None:
+            core = self.core
+            corrected, match = self.localizer.correct(observation, core.map)
+            if match is not None and match.applied:
+                core.emit(
+                    {
+                        "type": "localized",
+                        "step": observation.step,
+                        **match.to_dict(),
+                        "correction": [round(v, 4) for v in self.localizer.correction],
+                    }
+                )
+            core.map.integrate(corrected)
+            if core.belief.bumps:  # depth sees through them: keep them on the map
+                mark_bumps(core, core.belief.bumps)
+            core.belief.visit(corrected.pose, core.config.visit_cell_m)
             self._integrated_step = observation.step
+            self._corrected = corrected
+        return self._corrected
 
     def close(self) -> None:
         """Stop the background reasoner thread."""

@@ -59,6 +59,10 @@ class ObstacleMapConfig:
             flying pixel (a mix of the two sides of a depth edge, as time-of-flight and stereo
             sensors report them) and is ignored; 0 keeps every pixel. A rendered (ideal) depth
             edge has no such pixels: each pixel lies on one side.
+        flying_pixel_min_support: A pixel with fewer than this many of the 24 others in its
+            5 x 5 neighbourhood within ``flying_pixel_jump_rel`` of its depth is ignored too (a
+            mixed pixel beside the invalid shadow band has no nearer and farther neighbour to
+            be caught by); 0 turns this test off. Any surface seen two pixels wide keeps 8.
         carve_below_m: Free space is carved along a ray only where the ray runs lower than
             this above the floor: a higher ray may pass over a low obstacle, so it proves
             nothing about the floor beneath it.
@@ -87,6 +91,7 @@ class ObstacleMapConfig:
     max_range_m: float = 5.0
     depth_stride: int = 2
     flying_pixel_jump_rel: float = 0.1
+    flying_pixel_min_support: int = 6
     carve_below_m: float = 0.05
     robot_radius_m: float = 0.18
     safety_margin_m: float = 0.50
@@ -118,6 +123,10 @@ class ObstacleMapConfig:
         if self.flying_pixel_jump_rel < 0:
             raise ConfigError(
                 f"flying_pixel_jump_rel must be >= 0, got {self.flying_pixel_jump_rel}"
+            )
+        if not 0 <= self.flying_pixel_min_support <= 24:
+            raise ConfigError(
+                f"flying_pixel_min_support must be in [0, 24], got {self.flying_pixel_min_support}"
             )
         if self.depth_stride < 1:
             raise ConfigError(f"depth_stride must be >= 1, got {self.depth_stride}")

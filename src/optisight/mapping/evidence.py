@@ -51,22 +51,38 @@ class FrameEvidence:
     points_used: int
 
 
-def flying_pixels(depth_m: np.ndarray, jump_rel: float, stride: int = 1) -> np.ndarray:
-    """``(H, W) bool``: pixels whose depth lies strictly between a nearer and a farther pixel on
-    opposite sides along a row or a column (offsets 1-1, 1-2 and 2-1, so a pair of adjacent
-    mixed pixels is caught too), more than ``jump_rel`` of its own depth from both.
+def flying_pixels(
+    depth_m: np.ndarray, jump_rel: float, stride: int = 1, min_support: int = 0
+) -> np.ndarray:
+    """``(H, W) bool``: depth pixels that are not samples of a surface.
+
+    A pixel is flagged when either
+
+    * it lies strictly between a nearer and a farther pixel on opposite sides along a row or a
+      column (offsets 1-1, 1-2 and 2-1, so a pair of adjacent mixed pixels is caught too), more
+      than ``jump_rel`` of its own depth from both: a mix of the two sides of a depth edge; or
+    * fewer than ``min_support`` of the 24 other pixels in its 5 x 5 neighbourhood lie within
+      ``jump_rel`` of its depth (invalid pixels support nothing). A surface seen at least two
+      pixels wide has 8 or more such neighbours even at a corner, while a mixed pixel at an
+      edge, whose neighbours are the two sides, other mixes of random weight and the invalid
+      shadow band the emitter cannot see, has few: this catches the mixed pixels the first
+      test misses because a neighbour reads nothing.
 
     With ``stride > 1`` only every ``stride``-th pixel in both directions is tested (against
     its full-resolution neighbours): the result equals ``flying_pixels(depth_m,
-    jump_rel)[::stride, ::stride]``, at a fraction of the cost.
+    jump_rel, 1, min_support)[::stride, ::stride]``, at a fraction of the cost.
 
     >>> flying_pixels(np.array([[1.0, 1.0, 1.5, 2.2, 3.0, 3.0]]), 0.1).astype(int).tolist()
     [[0, 0, 1, 1, 0, 0]]
     >>> flying_pixels(np.array([[1.0, 1.0, 1.5, 2.2, 3.0, 3.0]]), 0.1, 2).astype(int).tolist()
     [[0, 1, 0]]
+    >>> flying_pixels(np.array([[1.0, 1.0, 1.0, 2.2, 0.0, 3.0]]), 0.1, min_support=2).astype(int)
+    array([[0, 0, 0, 1, 0, 1]])
     """
     if stride < 1:
         raise ValueError(f"flying_pixels: stride must be >= 1, got {stride}")
+    if not 0 <= min_support <= 24:
+        raise ValueError(f"flying_pixels: min_support must be in [0, 24], got {min_support}")
     d_full = np.asarray(depth_m, dtype=np.float64)
     h, w = d_full.shape
     pad = np.pad(d_full, 2, mode="edge")
@@ -85,6 +101,15 @@ def flying_pixels(depth_m: np.ndarray, jump_rel: float, stride: int = 1) -> np.n
                 a = shifted(-back * dy, -back * dx)
                 b = shifted(ahead * dy, ahead * dx)
                 out |= ((a - d > tol) & (d - b > tol)) | ((b - d > tol) & (d - a > tol))
+        if min_support > 0:
+            support = np.zeros(d.shape, dtype=np.int32)
+            pad_inner = np.pad(d_full, 2, mode="constant", constant_values=np.nan)
+            for dy in range(-2, 3):
+                for dx in range(-2, 3):
+                    if dy or dx:
+                        n = pad_inner[2 + dy : 2 + dy + h : stride, 2 + dx : 2 + dx + w : stride]
+                        support += (np.abs(n - d) <= tol) & (n > 0)
+            out |= (support < min_support) & (d > 0) & np.isfinite(d)
     return out
 
 
@@ -94,6 +119,7 @@ def lift_depth(
     T_world_camera: np.ndarray,
     stride: int,
     flying_jump_rel: float = 0.0,
+    flying_min_support: int = 0,
 ) -> np.ndarray:
     """World points ``(K, 3)`` of the finite, positive depth samples (every ``stride`` pixel),
     flying pixels (see :func:`flying_pixels`) left out when ``flying_jump_rel > 0``.
@@ -101,7 +127,7 @@ def lift_depth(
     """
     keep = None
     if flying_jump_rel > 0:
-        keep = ~flying_pixels(depth_m, flying_jump_rel, stride)
+        keep = ~flying_pixels(depth_m, flying_jump_rel, stride, flying_min_support)
     return depth_points_world(depth_m, intrinsics, T_world_camera, stride, keep)
 
 
@@ -134,7 +160,12 @@ def frame_evidence(
     wall = np.zeros(n2, dtype=bool)
 
     p = lift_depth(
-        depth_m, intrinsics, T_world_camera, config.depth_stride, config.flying_pixel_jump_rel
+        depth_m,
+        intrinsics,
+        T_world_camera,
+        config.depth_stride,
+        config.flying_pixel_jump_rel,
+        config.flying_pixel_min_support,
     )
     cam = np.asarray(T_world_camera, dtype=np.float64)[:3, 3]
     dx, dy = p[:, 0] - cam[0], p[:, 1] - cam[1]

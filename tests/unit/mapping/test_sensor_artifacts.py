@@ -85,3 +85,47 @@ def test_strided_flying_pixels_equal_the_full_resolution_test_subsampled() -> No
             )
     with pytest.raises(ValueError, match="stride"):
         flying_pixels(noisy, 0.1, 0)
+
+
+def test_flying_pixels_beside_a_shadow_band_are_caught_by_their_lack_of_support() -> None:
+    """Rendered MuJoCo frames of a furnished room, realistic depth (actuation exact): mixed
+    pixels beside the emitter's invalid shadow band have no farther neighbour and pass the
+    between-two-sides test, drawing streaks of phantom obstacles along the rays past furniture
+    edges; too few of their neighbours share their depth, and the support test drops them."""
+    from optisight.evaluation.config import EVAL_SIM_CONFIG
+    from optisight.mapping import ObstacleMap
+    from optisight.mapping.layers import grow_square
+    from optisight.scenarios.suites import get_scenario
+    from optisight.sim.mujoco.simulator import MujocoSimulator
+    from optisight.sim.sensors.config import SensorConfig
+    from optisight.types import Action
+
+    def look_around(sensors: object, configs: list[ObstacleMapConfig]) -> list[ObstacleMap]:
+        maps = [ObstacleMap(c) for c in configs]
+        sim_cfg = replace(EVAL_SIM_CONFIG, sensors=sensors)
+        with MujocoSimulator(get_scenario("house-single-obstacle-04-v1"), sim_cfg) as sim:
+            obs, _ = sim.reset(seed=5)
+            for _ in range(12):
+                for m in maps:
+                    m.integrate(obs)
+                obs = sim.step(Action.turn(30.0)).observation
+        return maps
+
+    (ideal,) = look_around("ideal", [ObstacleMapConfig()])
+    depth_only = SensorConfig.profile("realistic", motion={"enabled": False})
+    between, support = look_around(
+        depth_only, [ObstacleMapConfig(flying_pixel_min_support=0), ObstacleMapConfig()]
+    )
+    near = grow_square(ideal.occupied, 3)  # within 0.15 m of what ideal depth shows
+    assert (between.occupied & ~near).sum() > 30
+    assert (support.occupied & ~near).sum() <= 0.5 * (between.occupied & ~near).sum()
+    assert (support.occupied & near).sum() >= 0.9 * (between.occupied & near).sum()
+    noisy = np.zeros((12, 12), dtype=np.float32) + 2.0
+    noisy[:, 6:] = 4.0
+    noisy[::2, 5] = 3.0  # a column of mixed pixels beside an invalid shadow band
+    noisy[:, 6:8] = 0.0
+    assert flying_pixels(noisy, 0.1, 1, 6)[::2, 5].all()
+    assert not flying_pixels(noisy, 0.1, 1, 0)[::2, 5].any()
+    np.testing.assert_array_equal(
+        flying_pixels(noisy, 0.1, 2, 6), flying_pixels(noisy, 0.1, 1, 6)[::2, ::2]
+    )

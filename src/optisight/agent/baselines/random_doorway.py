@@ -72,7 +72,7 @@ class RandomDoorwayPolicy:
             if core.belief.state is State.SEARCH and not decision.done:
                 self._start_spin()  # Recover gave the doorway up: look again
             return decision
-        self._agent.integrate(observation)
+        observation = self._agent.integrate(observation)
         if core.is_tilted_from(observation, 0.0):
             return core.act(State.SEARCH, State.SEARCH, Action.tilt(0.0), "level the camera")
         self._collect(observation)
