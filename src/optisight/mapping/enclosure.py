@@ -2,11 +2,12 @@
 
 The space the robot reached through a doorway is *enclosed* when the connected region of cells
 the robot can occupy, on the far side of the doorway's threshold line, is bounded by observed
-obstacles: it reaches neither the edge of the map window nor any cell with unknown neighbours
-(a frontier between known-free and unknown space) beyond the line. Unknown space counts as
-passable, so a region that was not fully seen is never called enclosed; an exit into a
-hallway (which leads on) stays open, an open closet or a bathroom whose walls were all seen is
-enclosed.
+obstacles: with unknown space counted as passable, it does not reach the edge of the map window
+(the unseen world beyond every wall that was not observed). An exit into a hallway, which leads
+on through openings into space never seen, stays open; an open closet or a bathroom whose walls
+were all seen is enclosed, even where its floor was not seen (a head camera does not see the
+floor within about a metre of the robot, so in a closet it sees almost none of it). The cells
+of the region next to unknown space are still counted (``frontier_cells``) for the traces.
 
 Cells count as blocked for the robot when an occupied cell lies within the robot radius
 (``clearance < robot_radius_m``): a gap narrower than the robot does not connect two spaces.
@@ -27,7 +28,8 @@ class Enclosure:
     """The region beyond a threshold that the robot stands in.
 
     Attributes:
-        enclosed: Bounded by observed obstacles on every side (a dead end).
+        enclosed: Bounded by observed obstacles on every side (a dead end), unknown space
+            inside the walls included.
         area_m2: Area of the region, square metres (unknown cells included).
         frontier_cells: Cells of the region next to unknown space (0 when enclosed).
         touches_window: The region reaches the edge of the map window.
@@ -67,4 +69,4 @@ def region_beyond(
     near_unknown = ndimage.binary_dilation(unknown_beyond, structure=np.ones((3, 3), dtype=bool))
     frontier = int(np.count_nonzero(region & near_unknown))
     area = float(np.count_nonzero(region)) * m.resolution_m**2
-    return Enclosure(not edge and frontier == 0, area, frontier, edge)
+    return Enclosure(not edge, area, frontier, edge)

@@ -49,6 +49,15 @@ def test_a_seen_closet_is_enclosed_and_an_open_back_is_not():
     assert not opened.enclosed and opened.frontier_cells > 0
 
 
+def test_a_closet_whose_walls_were_seen_but_not_its_floor_is_enclosed():
+    m = ObstacleMap(center_xy=(0.0, 0.0))
+    _walls(m, [((0.0, -0.7), (1.0, -0.7)), ((0.0, 0.7), (1.0, 0.7)), ((1.0, -0.7), (1.0, 0.7))])
+    _walls(m, [((0.0, -0.7), (0.0, -0.45)), ((0.0, 0.45), (0.0, 0.7))])
+    region = region_beyond(m, np.array([0.5, 0.0]), DOOR_XY, NORMAL)
+    assert region.enclosed and region.frontier_cells > 0  # the unseen floor is inside the walls
+    assert 0.5 < region.area_m2 < 1.4
+
+
 def test_the_room_side_of_the_line_is_never_enclosed():
     m = _closet(1.0, open_back=False)
     assert not region_beyond(m, np.array([-0.5, 0.0]), DOOR_XY, NORMAL).enclosed
