@@ -138,9 +138,10 @@ def test_a_noisy_pixel_fades_after_clean_views(camera):
     m = ObstacleMap()
     clean = camera.observe(Pose(0.0, 0.0, 0.0), -40.0, [])
     noisy_depth = clean.depth_m.copy()
-    # One pixel reports a point 0.5 m up, well inside the obstacle band.
+    # A 3 x 3 patch (enough support not to be taken for a flying pixel) reports points about
+    # 0.5 m up, well inside the obstacle band.
     v, u = 150, 160
-    noisy_depth[v, u] *= 0.6
+    noisy_depth[v - 1 : v + 2, u - 1 : u + 2] *= 0.6
     noisy = Observation(
         clean.rgb,
         noisy_depth,
@@ -153,7 +154,7 @@ def test_a_noisy_pixel_fades_after_clean_views(camera):
         0,
     )
     m.integrate(noisy)
-    assert m.occupied.sum() == 1
+    assert 1 <= m.occupied.sum() <= 2
     m.integrate(clean)
     assert m.occupied.sum() == 0
 

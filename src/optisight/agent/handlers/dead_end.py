@@ -41,8 +41,6 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
         ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)
         if ahead >= cfg.dead_end_ahead_m:
             return None  # open space ahead: nothing to check
-        if len(b.candidates) < 2 and _room_beyond(core, obs, door):
-            return None  # the only doorway known, with room beyond it: the best there is
         b.looked_around_at = door
         turn = Action.turn(cfg.dead_end_look_turn_deg)
         b.pending.extend(
@@ -104,10 +102,3 @@ def fallback_dead_end(core: AgentCore) -> DoorTarget | None:
     b.accepted_dead_end = best.door
     core.emit({"type": "dead_end_fallback", "center_xy": [float(v) for v in best.center_xy]})
     return best.door
-
-
-def _room_beyond(core: AgentCore, obs: Observation, door: DoorTarget) -> bool:
-    """Whether the region beyond ``door`` on the current map (unknown counts as passable) is at
-    least ``dead_end_single_max_m2``."""
-    region = region_beyond(core.map, obs.pose.xy, door.center_xy, door.normal_xy)
-    return region.area_m2 >= core.config.dead_end_single_max_m2

@@ -26,7 +26,8 @@ TURN_FACING_WALL = Pose(1.5, 1.6, NORTH)  # the north wall 1.4 m ahead
 
 @pytest.mark.parametrize(("offset_m", "done"), [(-0.1, False), (0.1, True)])
 def test_navigate_declares_success_past_the_threshold(world, kit, offset_m, done) -> None:
-    rig, _, _ = kit.enter_navigate(world, TURN, TURN_FACING_EXIT)
+    # the look beyond the threshold has its own tests (test_dead_end.py)
+    rig, _, _ = kit.enter_navigate(world, TURN, TURN_FACING_EXIT, dead_end_check=False)
     door, cfg = rig.agent.belief.door, rig.agent.config
     past_m = cfg.success_margin_m + cfg.success_buffer_m + offset_m  # believed distance past
     xy = door.center_xy + past_m * door.normal_xy
