@@ -89,11 +89,11 @@ class LocalizerConfig:
     window_sigmas: float = 3.0
     max_yaw_deg: float = 4.0
     yaw_step_deg: float = 0.5
-    max_shift_m: float = 0.075
+    max_shift_m: float = 0.05
     shift_step_m: float = 0.025
     sigma_m: float = 0.05
     stride: int = 4
-    max_points: int = 800
+    max_points: int = 300
     min_height_m: float = 0.1
     max_range_m: float = 4.0
     seen_radius_m: float = 0.15
