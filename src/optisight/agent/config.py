@@ -141,7 +141,8 @@ class AgentConfig:
         dead_end_look_turns: ... this many (a full turn by default).
         dead_end_single_max_m2: With no other doorway known, an enclosed region beyond the
             threshold is a dead end only when smaller than this (a closet, a wardrobe, a
-            shower: too small to be the rest of a home), square metres.
+            shower: too small to be the rest of a home), square metres of space the robot
+            centre can reach (a closed 2 x 2 m corridor, its walls seen, is 2.4 m2 of it).
         dead_end_radius_m: A door target whose centre lies this close to a remembered dead
             end's threshold is that dead end (it is rejected, from either side), metres.
 
@@ -245,7 +246,7 @@ class AgentConfig:
     dead_end_ahead_m: float = 2.0
     dead_end_look_turn_deg: float = 30.0
     dead_end_look_turns: int = 12
-    dead_end_single_max_m2: float = 2.5
+    dead_end_single_max_m2: float = 2.0
     dead_end_radius_m: float = 0.5
     # Recover
     recover_backoff_m: float = 0.25

@@ -53,7 +53,9 @@ class RunConfig:
 
     def resolved(self) -> RunConfig:
         """The config with derived settings filled in: ground truth (segmentation and the true
-        pose) is rendered only for an oracle grounder or reasoner, or a privileged agent."""
+        pose) is rendered only for an oracle grounder or reasoner, or a privileged agent; the
+        agent's scan-to-map localization, left to decide (``enabled=None``), is on exactly when
+        the simulated odometry is noisy (correcting exact odometry could only add error)."""
         from optisight.agent.registry import POLICIES
         from optisight.perception.base import backend_is_oracle
         from optisight.reasoning.base import reasoner_is_oracle
@@ -65,9 +67,14 @@ class RunConfig:
             or reasoner_is_oracle(self.reasoner)
             or (spec is not None and spec.privileged)
         )
+        out = self
         if self.sim_config.render_segmentation != needs_gt:
-            return replace(self, sim_config=replace(self.sim_config, render_segmentation=needs_gt))
-        return self
+            out = replace(out, sim_config=replace(self.sim_config, render_segmentation=needs_gt))
+        loc = self.agent_config.localizer
+        if loc.enabled is None:
+            loc = replace(loc, enabled=self.sim_config.sensors.motion.enabled)
+            out = replace(out, agent_config=replace(self.agent_config, localizer=loc))
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (``video`` excluded from the identity: it changes no result)."""

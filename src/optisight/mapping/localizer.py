@@ -51,6 +51,8 @@ class LocalizerConfig:
 
     Attributes:
         enabled: Correct the odometry (``False``: observations pass through unchanged).
+            ``None`` leaves it to the run: ``RunConfig.resolved`` turns it on exactly when the
+            simulated odometry is noisy; a ``Localizer`` used directly treats ``None`` as on.
         turn_sigma_frac: Odometry heading error per turn, fraction of the turn.
         turn_sigma_deg: ... plus this per turn, degrees.
         move_sigma_frac: Odometry distance error per move, fraction of the distance.
@@ -80,7 +82,7 @@ class LocalizerConfig:
             an occupied cell (a frame of mostly new space is not matched).
     """
 
-    enabled: bool = True
+    enabled: bool | None = None
     turn_sigma_frac: float = 0.03
     turn_sigma_deg: float = 0.5
     move_sigma_frac: float = 0.05
@@ -208,7 +210,7 @@ class Localizer:
         cfg = self.config
         self._accumulate(observation.pose)
         obs = self.apply(observation)
-        if not cfg.enabled or grid.frames_integrated < cfg.min_frames:
+        if cfg.enabled is False or grid.frames_integrated < cfg.min_frames:
             return obs, None
         points = self._points(obs, grid)
         if len(points) < cfg.min_points:
