@@ -55,8 +55,10 @@ class RunProvenance:
         vlm = "a VLM" if self.used_vlm else "no VLM"
         oracles = ", ".join(self.oracle_parts) if self.oracle_parts else "none"
         sims = "/".join(SIMULATOR_TITLES.get(s, s) for s in self.simulator)
+        baselines = [a for a in self.agents if a != "optisight"]  # a baseline is named first
+        agent = f"agent {'/'.join(self.agents)}, " if baselines else ""
         return (
-            f"this run: {vlm} (reasoner {'/'.join(self.reasoners)}), "
+            f"this run: {agent}{vlm} (reasoner {'/'.join(self.reasoners)}), "
             f"{'/'.join(self.sensors)} sensing, {sims}; ORACLE parts: {oracles}"
         )
 

@@ -20,7 +20,9 @@ def test_oracle_parts_are_named(record_factory) -> None:
         "agent oracle-path (plans on the oracle map)",
     )
     line = prov.line()
-    assert line.startswith("this run: no VLM (reasoner heuristic), ideal sensing, MuJoCo")
+    assert line.startswith(
+        "this run: agent oracle-path, no VLM (reasoner heuristic), ideal sensing, MuJoCo"
+    )
     assert line.endswith(
         "ORACLE parts: grounder sim-semantic (ground-truth masks), "
         "agent oracle-path (plans on the oracle map)"
@@ -33,6 +35,9 @@ def test_weight_free_vlm_and_realistic_runs(record_factory) -> None:
     )
     assert provenance([plain]).oracle_parts == ()
     assert provenance([plain]).line().endswith("ORACLE parts: none")
+    assert provenance([plain]).line().startswith("this run: no VLM")  # the FSM is not named
+    baseline = dataclasses.replace(plain, agent="random-doorway")
+    assert provenance([baseline]).line().startswith("this run: agent random-doorway, no VLM")
     vlm = dataclasses.replace(
         plain,
         reasoner="openai",
