@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from optisight.evaluation.suite_runner import episode_dir, load_records
+from optisight.geometry.camera import wrap_angle
 
 
 def _corrected(pose: list[float], c: tuple[float, float, float]) -> list[float]:
@@ -36,9 +37,7 @@ def _corrected(pose: list[float], c: tuple[float, float, float]) -> list[float]:
 
 def _error(est: list[float], true: list[float]) -> tuple[float, float]:
     d = est[2] - true[2]
-    return math.hypot(est[0] - true[0], est[1] - true[1]), abs(
-        math.degrees(math.atan2(math.sin(d), math.cos(d)))
-    )
+    return math.hypot(est[0] - true[0], est[1] - true[1]), abs(math.degrees(float(wrap_angle(d))))
 
 
 def episode_errors(trace: Path) -> dict[str, float] | None:

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from optisight.errors import ConfigError
+from optisight.geometry.camera import wrap_angle
 from optisight.mapping.evidence import lift_depth
 from optisight.mapping.layers import grow_square
 from optisight.mapping.obstacle_map import ObstacleMap
@@ -195,7 +196,7 @@ class Localizer:
         C[:2, 3] = self._t
         p = observation.pose
         xy = C[:2, :2] @ p.xy + self._t
-        yaw = math.atan2(math.sin(p.yaw_rad + self._yaw), math.cos(p.yaw_rad + self._yaw))
+        yaw = float(wrap_angle(p.yaw_rad + self._yaw))
         return replace(
             observation,
             pose=Pose(float(xy[0]), float(xy[1]), yaw),
@@ -229,11 +230,7 @@ class Localizer:
         self._last = odometry
         if last is None:
             return
-        turn = abs(
-            math.atan2(
-                math.sin(odometry.yaw_rad - last.yaw_rad), math.cos(odometry.yaw_rad - last.yaw_rad)
-            )
-        )
+        turn = abs(float(wrap_angle(odometry.yaw_rad - last.yaw_rad)))
         d = float(np.hypot(odometry.x_m - last.x_m, odometry.y_m - last.y_m))
         if turn > 1e-9:
             self._var_yaw += (cfg.turn_sigma_frac * turn) ** 2 + math.radians(
@@ -331,7 +328,7 @@ class Localizer:
         R = np.array([[c, -s], [s, c]])
         t_delta = pivot - R @ pivot + shift
         self._t = R @ self._t + t_delta
-        self._yaw = math.atan2(math.sin(self._yaw + dyaw), math.cos(self._yaw + dyaw))
+        self._yaw = float(wrap_angle(self._yaw + dyaw))
 
 
 def _near_seen(points: np.ndarray, grid: ObstacleMap, radius_m: float) -> np.ndarray:
