@@ -187,15 +187,26 @@ def _free_cell(
     lay: Layout, spec: SceneSpec, space: FreeSpace, rng: np.random.Generator
 ) -> np.ndarray:
     """A uniformly drawn cell centre of the start room with 15 cm to spare around the robot,
-    at least 2 m from the way out."""
+    at least 2 m from the way out, with the whole robot inside the walls' inner faces.
+
+    The room polygon runs on the wall centrelines, so the first draw may land in a doorway's
+    wall thickness; only then is the cell drawn again, among the interior ones (so the draws of
+    every other instance stay as they were).
+    """
     ok = (space.clearance_m >= ROBOT_RADIUS_M + 0.15).ravel()
     centres = space.centres[ok]
     inside = points_in_polygon(centres, spec.start_room.polygon)
     far = np.linalg.norm(centres - _exit_inner_point(lay), axis=1) >= 2.0
     pool = centres[inside & far]
-    if len(pool) == 0:
+    inset = lay.half_t + ROBOT_RADIUS_M
+    far_corner = np.array([lay.width_m, lay.depth_m]) - inset
+    interior = pool[np.all((pool >= inset) & (pool <= far_corner), axis=1)]
+    if len(interior) == 0:
         raise LayoutError("the start room has no free cell 2 m from the way out")
-    return pool[int(rng.integers(len(pool)))]
+    xy = pool[int(rng.integers(len(pool)))]
+    if not any(np.array_equal(xy, c) for c in interior):
+        xy = interior[int(rng.integers(len(interior)))]
+    return xy
 
 
 def _mirror(

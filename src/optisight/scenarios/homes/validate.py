@@ -3,7 +3,8 @@
 Thresholds come from the robot and the camera (radius 0.18 m, horizontal field of view 79 deg,
 the defaults of :class:`optisight.sim.base.SimConfig`), not from the generator's constants:
 
-* the start is inside the start room with 2 cm to spare around the robot;
+* the start is inside the start room with 2 cm to spare around the robot, and the robot stands
+  wholly inside the walls' inner faces (not in a doorway's wall thickness);
 * 2-4 door-like openings in the start room, exactly one of them the way out, and 4-15 objects;
 * the hallway beyond the way out is reachable for the robot, and unreachable once the way out
   is sealed (every other doorway is a dead end);
@@ -60,6 +61,20 @@ def start_room_objects(spec: SceneSpec) -> list[str]:
     return [o.name for o in spec.objects if spec.start_room.contains(o.position)]
 
 
+def _to_centrelines_m(polygon: list[tuple[float, float]], xy: np.ndarray) -> float:
+    """Distance from ``xy`` to the nearest edge of ``polygon`` (the walls' centrelines)."""
+    a = np.asarray(polygon, dtype=float)
+    b = np.roll(a, -1, axis=0)
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    return float(np.min(np.linalg.norm(a + t[:, None] * ab - xy, axis=1)))
+
+
+def _half_wall_m(spec: SceneSpec) -> float:
+    """Half the thickness of the home's thickest wall."""
+    return 0.5 * max((w.thickness_m for w in spec.walls), default=0.0)
+
+
 def check_home(spec: SceneSpec, recipe: HomeRecipe) -> list[str]:
     """Everything wrong with a home instance (an empty list when it is valid)."""
     if spec.start is None:
@@ -71,6 +86,8 @@ def check_home(spec: SceneSpec, recipe: HomeRecipe) -> list[str]:
         problems.append("start outside the start room")
     elif float(signed_distance_field(shapes, xy)[0]) < ROBOT_RADIUS_M + 0.02:
         problems.append("start too close to an obstacle")
+    elif _to_centrelines_m(spec.start_room.polygon, xy) < _half_wall_m(spec) + ROBOT_RADIUS_M:
+        problems.append("start in a wall's thickness (a doorway), not inside the room")
     openings = start_room_openings(spec)
     lo, hi = recipe.doorways
     if not lo <= len(openings) <= hi:

@@ -103,6 +103,19 @@ def test_validator_rejects_broken_instances() -> None:
     assert check_home(in_wall, RECIPES["single-obstacle-01"])[0] == "start too close to an obstacle"
 
 
+def test_a_start_in_a_doorway_is_rejected() -> None:
+    home = _home("single-obstacle-04", 1)
+    assert check_home(home, RECIPES["single-obstacle-04"]) == []
+    wall, door = home.exit
+    c = np.asarray(wall.point_at(door.center_m), dtype=float)
+    inside = np.asarray(home.start_room.polygon, dtype=float).mean(axis=0)
+    in_doorway = c + 0.02 * (inside - c) / np.linalg.norm(inside - c)
+    moved = home.model_copy(update={"start": StartSpec(position=tuple(in_doorway))})
+    assert check_home(moved, RECIPES["single-obstacle-04"]) == [
+        "start in a wall's thickness (a doorway), not inside the room"
+    ]
+
+
 def test_a_second_doorway_into_the_hallway_is_caught() -> None:
     door = {"kind": "doorway", "width_m": 0.9, "height_m": 2.1}
     boxes = [
