@@ -123,6 +123,10 @@ class Belief:
         look_turns_left: ... and has this many turns of that look left.
         threshold_hits: Target threshold centres (world) of the collisions in a target's
             opening.
+        trail: The robot's estimated positions, one per frame (world, metres).
+        start_xy: Where the episode started (the estimate of the first frame): every doorway's
+            normal is oriented away from this side, so the start room's side of a doorway does
+            not depend on where it is seen from.
     """
 
     state: State = State.SEARCH
@@ -169,6 +173,8 @@ class Belief:
     accepted_dead_end: DoorTarget | None = None
     looked_before_commit: bool = False
     look_turns_left: int = 0
+    trail: list[np.ndarray] = field(default_factory=list)
+    start_xy: np.ndarray | None = None
 
     def remember_candidate(self, door: DoorTarget, radius_m: float) -> None:
         """Keep ``door`` among the candidates unless one lies within ``radius_m`` of it."""
@@ -211,6 +217,25 @@ def distance_m(a: np.ndarray, c: np.ndarray) -> float:
 def signed_distance_past(door: DoorTarget, xy: np.ndarray) -> float:
     """How far ``xy`` lies past the door threshold along its normal, metres (negative: before)."""
     return float(np.dot(np.asarray(xy, dtype=float) - door.center_xy, door.normal_xy))
+
+
+def came_through(door: DoorTarget, trail: list[np.ndarray], tolerance_m: float) -> bool:
+    """Whether the last crossing of ``door``'s line by ``trail`` went forwards (along its normal)
+    through its opening, widened by ``tolerance_m`` on each side; False if it never crossed."""
+    if len(trail) < 2:
+        return False
+    pts = np.asarray(trail, dtype=float)
+    ahead = (pts - door.center_xy) @ door.normal_xy
+    crossed = np.flatnonzero((ahead[:-1] < 0.0) != (ahead[1:] < 0.0))
+    if crossed.size == 0:
+        return False
+    i = int(crossed[-1])
+    if ahead[i + 1] < 0.0:
+        return False
+    t = ahead[i] / (ahead[i] - ahead[i + 1])
+    at = pts[i] + t * (pts[i + 1] - pts[i]) - door.center_xy
+    along = float(door.normal_xy[0] * at[1] - door.normal_xy[1] * at[0])
+    return abs(along) <= door.width_m / 2 + tolerance_m
 
 
 def route_signature(waypoints: np.ndarray, cell_m: float = 0.25) -> tuple[int, ...]:

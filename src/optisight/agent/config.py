@@ -131,6 +131,10 @@ class AgentConfig:
             threshold (the 0.5 m of the geometric success test; ours, the paper states none) ...
         success_buffer_m: ... plus this buffer, so a few centimetres of localization error do
             not turn a believed success into a stop just short of the line.
+        through_tolerance_m: Success also needs the robot's own trail to have last crossed the
+            threshold's line inside the opening, widened by this much on each side for the error
+            of the door and pose estimates (about the 90th percentile of the localized pose
+            error), metres: being past a doorway's line beside it is not being through it.
 
         dead_end_check: Before claiming success, check that the space beyond the threshold is
             not a dead end (an enclosed region on the agent's map, see
@@ -241,6 +245,7 @@ class AgentConfig:
     goal_offset_m: float = 0.5
     success_margin_m: float = 0.5
     success_buffer_m: float = 0.15
+    through_tolerance_m: float = 0.3
     # Dead ends
     dead_end_check: bool = True
     dead_end_ahead_m: float = 2.0

@@ -131,6 +131,9 @@ class OptiSightAgent:
                     }
                 )
             core.map.integrate(corrected)
+            if core.belief.start_xy is None:
+                core.belief.start_xy = corrected.pose.xy.copy()
+            core.belief.trail.append(corrected.pose.xy.copy())
             if core.belief.bumps:  # depth sees through them: keep them on the map
                 mark_bumps(core, core.belief.bumps)
             core.belief.visit(corrected.pose, core.config.visit_cell_m)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,6 +36,12 @@ class DoorTarget:
     source: str
     partial: bool = False
     attributes: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    def reversed(self) -> DoorTarget:
+        """The same doorway approached from its other side (normal and goal mirrored)."""
+        return dataclasses.replace(
+            self, normal_xy=-self.normal_xy, goal_xy=2.0 * self.center_xy - self.goal_xy
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict."""

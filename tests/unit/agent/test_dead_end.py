@@ -13,6 +13,7 @@ from optisight.evaluation.runner import run_episode
 from optisight.evaluation.trace import read_trace
 from optisight.mapping import ObstacleMap
 from optisight.mapping.enclosure import region_beyond
+from optisight.reports.failures import regions
 from optisight.scenarios.suites import get_scenario
 
 DOOR_XY = np.array([0.0, 0.0])
@@ -73,8 +74,7 @@ def test_the_agent_recognises_the_closet_and_does_not_stop_in_it(tmp_path, seed)
     assert closets, "the closet was not recognised"
     centre, _, width_m = sc.scene(seed).exit_threshold()
     assert all(math.dist(e["center_xy"], centre) > width_m for e in closets)  # not the exit
-    end_xy = rec.trajectory[-1][:2]
-    assert all(math.dist(e["center_xy"], end_xy) > 0.6 for e in closets)  # left it
+    assert regions(rec, sc)[-1] != "dead end"  # it left the closet (ground truth decides)
     assert rec.metrics is not None and rec.metrics.outcome != "truncated"
 
 

@@ -25,7 +25,6 @@ from optisight.agent.handlers.find import door_dict
 from optisight.agent.registry import PolicyContext
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.perception.door_target import DoorTarget
-from optisight.perception.localization import localize_door
 from optisight.types import Action, Observation, StepResult
 
 MERGE_RADIUS_M = 0.5
@@ -103,7 +102,7 @@ class RandomDoorwayPolicy:
         for det in core.detect(observation, DOOR_PROMPTS):
             if det.score <= 0:
                 continue
-            target = localize_door(det, observation, core.localization)
+            target = core.localize(det, observation)
             if target is None or target.partial:
                 continue
             near = [

@@ -13,14 +13,14 @@ from typing import Any
 import numpy as np
 
 from optisight.agent.base import Decision, EventSink, State
-from optisight.agent.belief import Belief, signed_distance_past
+from optisight.agent.belief import Belief, came_through, signed_distance_past
 from optisight.agent.config import AgentConfig
 from optisight.errors import OptiSightError
 from optisight.mapping import ObstacleMap
 from optisight.perception.base import Grounder
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.fusion import FusionConfig
-from optisight.perception.localization import LocalizationConfig
+from optisight.perception.localization import LocalizationConfig, localize_door
 from optisight.planning import (
     FollowerConfig,
     ProportionalController,
@@ -199,11 +199,24 @@ class AgentCore:
             self.controller,
         )
 
+    def localize(self, det: Detection, obs: Observation) -> DoorTarget | None:
+        """The 3D target of ``det`` (see :func:`localize_door`), its normal pointing away
+        from the episode's start: a doorway seen from its far side (the robot went through it
+        on the way to another one) still leads out of the start room the same way."""
+        target = localize_door(det, obs, self.localization)
+        start = self.belief.start_xy
+        if target is None or start is None or signed_distance_past(target, start) <= 0.0:
+            return target
+        return target.reversed()
+
     def believes_past(self, door: DoorTarget, obs: Observation) -> bool:
-        """Past ``door``'s threshold by the margin, plus a buffer for localization error."""
+        """Past ``door``'s threshold by the margin, plus a buffer for localization error, having
+        come through its opening (see :func:`came_through`)."""
         cfg = self.config
         margin = cfg.success_margin_m + cfg.success_buffer_m
-        return signed_distance_past(door, obs.pose.xy) >= margin
+        if signed_distance_past(door, obs.pose.xy) < margin:
+            return False
+        return came_through(door, self.belief.trail, cfg.through_tolerance_m)
 
     def claim(self, state: State, obs: Observation) -> Decision:
         """Past the target's threshold: claim success, unless the space beyond is a dead end

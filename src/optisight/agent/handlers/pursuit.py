@@ -14,7 +14,6 @@ first approached from (its normal is never flipped to point back into the room).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -24,7 +23,6 @@ from optisight.agent.handlers.core import AgentCore
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.perception.candidates import MarkedCandidates, box_iou, propose_marks
 from optisight.perception.door_target import DoorTarget
-from optisight.perception.localization import localize_door
 from optisight.reasoning.schema import Reply, box_to_pixels
 from optisight.types import Detection, Observation
 
@@ -87,7 +85,7 @@ def pursued_from(core: AgentCore, obs: Observation, reply: Reply) -> DoorTarget 
         b.find_phrase = reply.target_phrase
         return None
     # The offer was made on the asked view: localize on that pose (the reply may arrive later).
-    return localize_door(det, b.offer_obs or obs, core.localization)
+    return core.localize(det, b.offer_obs or obs)
 
 
 def _centre_inside(box: Sequence[float], outer: Sequence[float]) -> bool:
@@ -100,7 +98,7 @@ def localized(core: AgentCore, obs: Observation, dets: Sequence[Detection]) -> l
     b, cfg = core.belief, core.config
     out = []
     for det in dets:
-        target = localize_door(det, obs, core.localization)
+        target = core.localize(det, obs)
         if target is None or target.partial:
             continue
         if b.dead_end_near(target.center_xy, cfg.dead_end_radius_m, obs.pose.xy) is not None:
@@ -137,14 +135,14 @@ def pick_for_find(
                 if _centre_inside(d.box_xyxy, box) or box_iou(d.box_xyxy, box) >= cfg.mark_box_iou
             ]
         for det in dets:
-            target = localize_door(det, obs, core.localization)
+            target = core.localize(det, obs)
             if target is None or target.partial:
                 return det, None  # Find centres it first
             if b.dead_end_near(target.center_xy, cfg.dead_end_radius_m, obs.pose.xy) is None:
                 return det, target
         return None, None
     for det in dets:
-        target = localize_door(det, obs, core.localization)
+        target = core.localize(det, obs)
         if target is None:
             continue
         if distance_m(target.center_xy, b.pursued.center_xy) < cfg.pursue_radius_m:
@@ -163,16 +161,14 @@ def relocalize(core: AgentCore, obs: Observation) -> bool:
     if door is None:
         return False
     dets = [d for d in core.detect(obs, DOOR_PROMPTS) if d.score > 0]
-    targets = [t for t in (localize_door(d, obs, core.localization) for d in dets) if t]
+    targets = [t for t in (core.localize(d, obs) for d in dets) if t]
     full = [t for t in targets if not t.partial]
     i = nearest(full, door.center_xy, cfg.relocalize_radius_m)
     if i is None:
         return False
     new = full[i]
     if float(np.dot(new.normal_xy, door.normal_xy)) < 0:  # seen from the far side
-        normal = -new.normal_xy
-        goal = new.center_xy + cfg.goal_offset_m * normal
-        new = dataclasses.replace(new, normal_xy=normal, goal_xy=goal)
+        new = new.reversed()
     b.door = new
     core.emit(
         {
@@ -198,7 +194,7 @@ def door_candidates(core: AgentCore, obs: Observation) -> list[Detection]:
         d for d in found if d.score >= cfg.search_candidate_score and "rejected" not in d.attributes
     ]
     for det in dets:
-        target = localize_door(det, obs, core.localization)
+        target = core.localize(det, obs)
         if target is not None and not target.partial:
             b.remember_candidate(target, cfg.dead_end_radius_m)
     return dets
