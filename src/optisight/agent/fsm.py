@@ -112,7 +112,10 @@ class OptiSightAgent:
             return enter_recover(core, b.state, "collision", observation, last)
         if b.pending:
             action, reason = b.pending.popleft()
-            return core.act(b.state, b.state, action, reason)
+            if not core.forward_blocked(observation, action):
+                return core.act(b.state, b.state, action, reason)
+            core.emit({"type": "guard", "step": observation.step, "state": b.state.value})
+            b.pending.clear()  # a queued leg runs into something the map shows: decide anew
         return HANDLERS[b.state](core, observation)
 
     def integrate(self, observation: Observation) -> Observation:

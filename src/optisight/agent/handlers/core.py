@@ -30,7 +30,7 @@ from optisight.planning import (
 from optisight.reasoning.async_reasoner import AsyncReasoner
 from optisight.reasoning.base import Reasoner, ReasonerContext
 from optisight.reasoning.schema import Reply
-from optisight.types import Action, Detection, Mark, Observation
+from optisight.types import Action, ActionKind, Detection, Mark, Observation
 
 
 def _discard(event: dict[str, Any]) -> None:
@@ -208,6 +208,21 @@ class AgentCore:
         if target is None or start is None or signed_distance_past(target, start) <= 0.0:
             return target
         return target.reversed()
+
+    def forward_blocked(self, obs: Observation, action: Action) -> bool:
+        """Whether ``action``, a forward move, would bring the robot's footprint onto an occupied
+        cell of its own map (closer than it already is): the last guard before a collision
+        with anything the map shows. The footprint is the robot radius plus half a cell (the
+        clearance is measured to cell centres)."""
+        if action.kind is not ActionKind.MOVE_FORWARD or action.amount <= 0.0:
+            return False
+        m = self.map
+        reach = m.config.robot_radius_m + m.resolution_m / 2
+        heading = np.array([np.cos(obs.pose.yaw_rad), np.sin(obs.pose.yaw_rad)])
+        n = max(2, int(np.ceil(2.0 * action.amount / m.resolution_m)))
+        pts = obs.pose.xy + np.linspace(0.0, action.amount, n + 1)[:, None] * heading
+        clear = m.sample(m.clearance_m("any"), pts, outside=np.inf)
+        return bool(np.any((clear[1:] < reach) & (clear[1:] < clear[0] - 1e-3)))
 
     def believes_past(self, door: DoorTarget, obs: Observation) -> bool:
         """Past ``door``'s threshold by the margin, plus a buffer for localization error, having

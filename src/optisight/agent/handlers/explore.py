@@ -79,7 +79,12 @@ def step_frontier_leg(core: AgentCore, obs: Observation) -> Decision | None:
         core.explore_follower = None
         b.turned_deg = 0.0
         return None
-    b.explore_steps += 1
     action = core.controller.command(obs.pose, follower.current)
+    if core.forward_blocked(obs, action):  # the map changed under the leg: Search sweeps
+        core.emit({"type": "guard", "step": obs.step, "state": S.value})
+        core.explore_follower = None
+        b.turned_deg = 0.0
+        return None
+    b.explore_steps += 1
     left = float(np.linalg.norm(follower.remaining_xy[-1] - obs.pose.xy))
     return core.act(S, S, action, f"explore: to the frontier ({left:.2f} m)")

@@ -6,9 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from optisight.agent.base import Decision, State
-from optisight.agent.belief import signed_distance_past
+from optisight.agent.belief import came_through, signed_distance_past
 from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.dead_end import check_beyond
 from optisight.agent.handlers.recover import enter_recover
+from optisight.perception.door_target import DoorTarget
 from optisight.planning import path_is_clear
 from optisight.types import ActionKind, Observation
 
@@ -39,11 +41,33 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
         return core.goto(N, State.SCAN, "new obstacle on the path: replan")
     follower = core.follower
     action = core.controller.command(obs.pose, follower.current)
+    if core.forward_blocked(obs, action):
+        return blocked_ahead(core, obs, door)
     b.steps_since_scan += 1
     if action.kind is ActionKind.MOVE_FORWARD:
         b.blocked_rescans = 0
     reason = f"steer to waypoint {follower.index + 1}/{follower.total}"
     return core.act(N, N, action, reason)
+
+
+def blocked_ahead(core: AgentCore, obs: Observation, door: DoorTarget) -> Decision:
+    """The next move would touch something on the map: past a threshold the robot came
+    through, the space beyond is checked for a dead end (a shallow closet's back wall); otherwise
+    the route is replanned, and Recover is entered when replanning keeps leading into it."""
+    b, cfg = core.belief, core.config
+    core.emit({"type": "guard", "step": obs.step, "state": N.value})
+    if signed_distance_past(door, obs.pose.xy) > 0.0 and came_through(
+        door, b.trail, cfg.through_tolerance_m
+    ):
+        checked = check_beyond(core, N, obs)
+        if checked is not None:
+            return checked
+    b.blocked_rescans += 1
+    if b.blocked_rescans > cfg.max_blocked_rescans:
+        b.blocked_rescans = 0
+        reason = "invalid path: a mapped obstacle ahead after replanning"
+        return enter_recover(core, N, reason, obs, None)
+    return core.goto(N, State.SCAN, "a mapped obstacle right ahead: replan")
 
 
 def path_still_clear(core: AgentCore, obs: Observation, *, force: bool = False) -> bool:

@@ -1,0 +1,56 @@
+"""The last guard before a collision: a forward move onto something the agent's own map shows
+is not made (real MuJoCo frame, real map and Navigate)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from optisight.agent.base import State
+from optisight.types import Action, Pose
+
+SINGLE = "smoke-single-obstacle-v1"  # 4 x 4 m, exit at (2.0, 4.0) north, box at (2.0, 2.0)
+WEST = Pose(1.0, 1.0, math.pi)  # facing the west wall (x = 0) from 1 m
+
+
+def _core(world, kit, pose):
+    obs = world.observe(SINGLE, pose)
+    core, events = kit.core(obs)
+    return obs, core, events
+
+
+def test_a_move_onto_a_mapped_obstacle_is_blocked(world, kit) -> None:
+    obs, core, _ = _core(world, kit, WEST)
+    ahead = obs.pose.xy + np.array([-0.45, 0.0])
+    core.map.mark_obstacle(ahead, 0.05)
+    assert core.forward_blocked(obs, Action.forward(0.25))
+    assert not core.forward_blocked(obs, Action.forward(0.05))  # stops short of it
+    assert not core.forward_blocked(obs, Action.turn(30.0))
+    assert not core.forward_blocked(obs, Action.backward(0.25))
+
+
+def test_moving_away_or_along_what_the_robot_already_touches_is_allowed(world, kit) -> None:
+    obs, core, _ = _core(world, kit, WEST)
+    core.map.mark_obstacle(obs.pose.xy + np.array([0.0, 0.15]), 0.03)  # touching, to the north
+    assert core.forward_blocked(obs, Action.forward(0.25)) is False  # heading west, along it
+    south = Pose(1.0, 1.0, -math.pi / 2)
+    away = world.observe(SINGLE, south)
+    assert not core.forward_blocked(away, Action.forward(0.25))
+
+
+def test_navigate_replans_instead_of_driving_into_a_mapped_obstacle(world, kit) -> None:
+    sim = world.sim(SINGLE, Pose(2.0, 0.8, math.pi / 2))
+    obs = sim.observe()
+    rig = kit.rig(obs)
+    b = rig.agent.belief
+    b.door, b.state = world.door(SINGLE, Pose(2.0, 0.8, math.pi / 2)), State.SCAN
+    decisions, obs = kit.run(rig, sim, obs, 40, until=lambda d: d.state is State.NAVIGATE)
+    assert decisions[-1].state is State.NAVIGATE
+    for a in np.linspace(0.0, 2 * math.pi, 48, endpoint=False):  # boxed in on the map
+        rig.agent.map.mark_obstacle(obs.pose.xy + 0.3 * np.array([math.cos(a), math.sin(a)]), 0.03)
+    b.plan_checkable = False  # only the guard, not the route's revalidation, may see them
+    x0 = obs.pose.xy.copy()
+    decisions, obs = kit.run(rig, sim, obs, 6, until=lambda d: d.next_state is State.SCAN)
+    assert decisions[-1].next_state is State.SCAN and "right ahead" in decisions[-1].reason
+    assert rig.of_type("guard") and np.linalg.norm(obs.pose.xy - x0) < 0.05
