@@ -162,7 +162,10 @@ class AgentConfig:
         threshold_bumps: Collisions in the target's opening (clear of its jambs) after which
             the doorway counts as closed (a mirror, glass in a frame): a dead end.
         margin_shrink: After an invalid path the safety margin is scaled by this ...
-        min_margin_scale: ... down to this factor.
+        min_margin_scale: ... down to this factor; when even that finds no route, one last
+            plan keeps only the robot radius from what the map shows (no margin, no guard
+            cell: a squeeze through a gap the map draws barely wider than the robot, which the
+            guard before every move still watches).
         keep_target_recoveries: Up to this many recoveries the target is kept and replanned.
         max_recoveries: Recover entries before the agent gives up (escalation ends there).
         reasoner_in_recover: Ask the reasoner to re-establish the objective in Recover.

@@ -7,6 +7,7 @@ I/O means asking the reasoner (:meth:`AgentCore.ask`), detecting with the ground
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -52,6 +53,7 @@ class AgentCore:
         self.config = config
         self.async_reasoner = AsyncReasoner(reasoner, blocking=not config.async_reasoning)
         self.planner = WaypointPlanner(config.planner)
+        self.squeeze_planner = WaypointPlanner(dataclasses.replace(config.planner, guard_cells=0))
         self.controller = ProportionalController(config.controller)
         self.localization = LocalizationConfig(goal_offset_m=config.goal_offset_m)
         self.fusion = FusionConfig(goal_offset_m=config.goal_offset_m)
@@ -211,18 +213,27 @@ class AgentCore:
 
     def forward_blocked(self, obs: Observation, action: Action) -> bool:
         """Whether ``action``, a forward move, would bring the robot's footprint onto an occupied
-        cell of its own map (closer than it already is): the last guard before a collision
-        with anything the map shows. The footprint is the robot radius plus half a cell (the
-        clearance is measured to cell centres)."""
+        cell of its own map (see :meth:`safe_forward_m`)."""
         if action.kind is not ActionKind.MOVE_FORWARD or action.amount <= 0.0:
             return False
+        return self.safe_forward_m(obs, action.amount) < action.amount
+
+    def safe_forward_m(self, obs: Observation, amount_m: float) -> float:
+        """How far (up to ``amount_m``) the robot can drive straight ahead before its footprint
+        comes closer to an occupied cell of its own map than the robot radius, and closer than
+        it already is: the last guard before a collision with anything the map shows. The
+        clearance is measured to cell centres (noisy depth draws obstacles a little larger
+        than they are)."""
         m = self.map
-        reach = m.config.robot_radius_m + m.resolution_m / 2
+        step = m.resolution_m / 2
+        dist = np.append(np.arange(step, amount_m, step), amount_m)
         heading = np.array([np.cos(obs.pose.yaw_rad), np.sin(obs.pose.yaw_rad)])
-        n = max(2, int(np.ceil(2.0 * action.amount / m.resolution_m)))
-        pts = obs.pose.xy + np.linspace(0.0, action.amount, n + 1)[:, None] * heading
+        pts = np.vstack([obs.pose.xy, obs.pose.xy + dist[:, None] * heading])
         clear = m.sample(m.clearance_m("any"), pts, outside=np.inf)
-        return bool(np.any((clear[1:] < reach) & (clear[1:] < clear[0] - 1e-3)))
+        bad = np.flatnonzero((clear[1:] < m.config.robot_radius_m) & (clear[1:] < clear[0] - 1e-3))
+        if bad.size == 0:
+            return float(amount_m)
+        return float(dist[bad[0] - 1]) if bad[0] > 0 else 0.0
 
     def believes_past(self, door: DoorTarget, obs: Observation) -> bool:
         """Past ``door``'s threshold by the margin, plus a buffer for localization error, having

@@ -12,7 +12,7 @@ from optisight.agent.handlers.dead_end import check_beyond
 from optisight.agent.handlers.recover import enter_recover
 from optisight.perception.door_target import DoorTarget
 from optisight.planning import path_is_clear
-from optisight.types import ActionKind, Observation
+from optisight.types import Action, ActionKind, Observation
 
 N = State.NAVIGATE
 
@@ -42,7 +42,10 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
     follower = core.follower
     action = core.controller.command(obs.pose, follower.current)
     if core.forward_blocked(obs, action):
-        return blocked_ahead(core, obs, door)
+        safe = core.safe_forward_m(obs, action.amount)
+        if safe < core.map.resolution_m:  # not even a cell: replan or check beyond
+            return blocked_ahead(core, obs, door)
+        action = Action.forward(safe)
     b.steps_since_scan += 1
     if action.kind is ActionKind.MOVE_FORWARD:
         b.blocked_rescans = 0

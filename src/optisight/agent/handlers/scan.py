@@ -20,6 +20,9 @@ from optisight.planning import Plan
 from optisight.types import Action, Observation
 
 C = State.SCAN
+SQUEEZE_SCALE = 1e-3
+"""The margin scale of the last plan tried: the robot radius alone is kept (see
+``AgentConfig.min_margin_scale``)."""
 
 
 def handle_scan(core: AgentCore, obs: Observation) -> Decision:
@@ -88,8 +91,10 @@ def plan_route(core: AgentCore, door: DoorTarget, obs: Observation) -> Plan:
 
 def plan_shrinking(core: AgentCore, start_xy: np.ndarray, goal_xy: np.ndarray) -> Plan:
     """A plan with the widest safety margin that admits one: the belief's margin scale first,
-    then shrunk by ``margin_shrink`` down to ``min_margin_scale`` (the robot radius is always
-    kept); the scale that worked becomes the belief's, so the route is revalidated with it.
+    then shrunk by ``margin_shrink`` down to ``min_margin_scale``, then a squeeze with the
+    robot radius alone (see ``AgentConfig.min_margin_scale``); the scale that worked becomes
+    the belief's, so the route is revalidated with it (a squeeze route is not revalidated: the
+    guard before every move watches it).
 
     Raises:
         PlanningError: No plan even with the smallest margins.
@@ -97,14 +102,18 @@ def plan_shrinking(core: AgentCore, start_xy: np.ndarray, goal_xy: np.ndarray) -
     b, cfg = core.belief, core.config
     scale = b.margin_scale
     while True:
+        planner = core.planner if scale >= cfg.min_margin_scale else core.squeeze_planner
         try:
-            plan = core.planner.plan(start_xy, goal_xy, core.map, margin_scale=scale)
+            plan = planner.plan(start_xy, goal_xy, core.map, margin_scale=scale)
         except PlanningError:
-            if scale <= cfg.min_margin_scale:
+            if scale < cfg.min_margin_scale:
                 raise
-            scale = max(cfg.min_margin_scale, scale * cfg.margin_shrink)
+            if scale == cfg.min_margin_scale:
+                scale = SQUEEZE_SCALE
+            else:
+                scale = max(cfg.min_margin_scale, scale * cfg.margin_shrink)
             continue
-        b.margin_scale = scale
+        b.margin_scale = max(scale, cfg.min_margin_scale)  # a squeeze is for this plan only
         return plan
 
 

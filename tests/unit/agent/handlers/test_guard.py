@@ -22,7 +22,7 @@ def _core(world, kit, pose):
 
 def test_a_move_onto_a_mapped_obstacle_is_blocked(world, kit) -> None:
     obs, core, _ = _core(world, kit, WEST)
-    ahead = obs.pose.xy + np.array([-0.45, 0.0])
+    ahead = obs.pose.xy + np.array([-0.38, 0.0])
     core.map.mark_obstacle(ahead, 0.05)
     assert core.forward_blocked(obs, Action.forward(0.25))
     assert not core.forward_blocked(obs, Action.forward(0.05))  # stops short of it
@@ -53,4 +53,5 @@ def test_navigate_replans_instead_of_driving_into_a_mapped_obstacle(world, kit) 
     x0 = obs.pose.xy.copy()
     decisions, obs = kit.run(rig, sim, obs, 6, until=lambda d: d.next_state is State.SCAN)
     assert decisions[-1].next_state is State.SCAN and "right ahead" in decisions[-1].reason
-    assert rig.of_type("guard") and np.linalg.norm(obs.pose.xy - x0) < 0.05
+    assert rig.of_type("guard")  # it crept up to the ring, never onto it
+    assert np.linalg.norm(obs.pose.xy - x0) < 0.3 - rig.agent.config.map.robot_radius_m + 0.02

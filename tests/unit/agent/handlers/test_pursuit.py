@@ -131,6 +131,25 @@ def test_scan_shrinks_the_margin_to_pass_a_narrow_gap(world, kit) -> None:
     assert abs(plan.waypoints_xy[:, 0] - 2.0).max() < 0.3
 
 
+def test_a_gap_drawn_barely_wider_than_the_robot_is_squeezed_through(world, kit) -> None:
+    obs = world.observe(SINGLE, FACING_EXIT)
+    core, _ = kit.core(obs)
+    core.map.clear()
+    for x in np.arange(-8.0, 12.0, 0.05):
+        if abs(x - 2.0) > 0.22:  # cell centres 0.45 m apart: room for the radius alone
+            core.map.mark_obstacle((x, 2.0), 0.01)
+    start, goal = np.array([2.0, 0.8]), np.array([2.0, 3.2])
+    cfg = core.config
+    with pytest.raises(PlanningError):
+        core.planner.plan(start, goal, core.map, margin_scale=cfg.min_margin_scale)
+    plan = plan_shrinking(core, start, goal)
+    assert abs(plan.waypoints_xy[:, 0] - 2.0).max() < 0.1
+    assert core.belief.margin_scale == cfg.min_margin_scale  # the squeeze is not kept
+    core.map.mark_obstacle((2.0, 2.0), 0.05)  # closed: no plan at all
+    with pytest.raises(PlanningError):
+        plan_shrinking(core, start, goal)
+
+
 def test_the_first_target_waits_for_a_look_around_that_remembers_doorways(world, kit) -> None:
     sim = world.sim(SINGLE, FACING_EXIT)
     obs = sim.observe()
