@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from optisight.errors import ConfigError
 from optisight.geometry.camera import wrap_angle
@@ -347,19 +348,11 @@ def _bilinear(layer: np.ndarray, grid: ObstacleMap, xy: np.ndarray) -> np.ndarra
     0 outside the window. Nearest-cell lookups would make the score flat within a cell and
     let a half-cell shift win on quantization alone."""
     f = (xy - grid.origin_xy) / grid.resolution_m - 0.5
-    i0 = np.floor(f).astype(int)
-    w = f - i0
-    n = layer.shape[0]
-    out = np.zeros(xy.shape[:-1])
-    for dx in (0, 1):
-        for dy in (0, 1):
-            ix, iy = i0[..., 0] + dx, i0[..., 1] + dy
-            inside = (ix >= 0) & (ix < n) & (iy >= 0) & (iy < n)
-            v = layer[np.clip(iy, 0, n - 1), np.clip(ix, 0, n - 1)]
-            wx = w[..., 0] if dx else 1.0 - w[..., 0]
-            wy = w[..., 1] if dy else 1.0 - w[..., 1]
-            out += np.where(inside, v, 0.0) * wx * wy
-    return out
+    rows_cols = [f[..., 1].ravel(), f[..., 0].ravel()]
+    out = ndimage.map_coordinates(
+        layer, rows_cols, order=1, mode="grid-constant", cval=0.0, prefilter=False
+    )
+    return out.reshape(xy.shape[:-1])
 
 
 def _axis(half: float, step: float) -> np.ndarray:
