@@ -102,18 +102,15 @@ def plan_shrinking(core: AgentCore, start_xy: np.ndarray, goal_xy: np.ndarray) -
     b, cfg = core.belief, core.config
     scale = b.margin_scale
     while True:
-        planner = core.planner if scale >= cfg.min_margin_scale else core.squeeze_planner
         try:
-            plan = planner.plan(start_xy, goal_xy, core.map, margin_scale=scale)
+            plan = core.planner.plan(start_xy, goal_xy, core.map, margin_scale=scale)
         except PlanningError:
-            if scale < cfg.min_margin_scale:
-                raise
-            if scale == cfg.min_margin_scale:
-                scale = SQUEEZE_SCALE
-            else:
+            if scale > cfg.min_margin_scale:
                 scale = max(cfg.min_margin_scale, scale * cfg.margin_shrink)
-            continue
-        b.margin_scale = max(scale, cfg.min_margin_scale)  # a squeeze is for this plan only
+                continue
+            squeeze = core.squeeze_planner  # raises when even the robot radius finds no route
+            plan = squeeze.plan(start_xy, goal_xy, core.map, margin_scale=SQUEEZE_SCALE)
+        b.margin_scale = scale  # a squeeze is for this plan only
         return plan
 
 
