@@ -11,6 +11,10 @@ of the region next to unknown space are still counted (``frontier_cells``) for t
 
 Cells count as blocked for the robot when an occupied cell lies within the robot radius
 (``clearance < robot_radius_m``): a gap narrower than the robot does not connect two spaces.
+
+A doorway is an opening *in a wall*: :func:`open_beside` asks whether the map shows open floor
+along the threshold's line beside the opening, as it does beside a gap between two pieces of
+furniture in the middle of a room.
 """
 
 from __future__ import annotations
@@ -70,3 +74,38 @@ def region_beyond(
     frontier = int(np.count_nonzero(region & near_unknown))
     area = float(np.count_nonzero(region)) * m.resolution_m**2
     return Enclosure(not edge, area, frontier, edge)
+
+
+def open_beside(
+    obstacle_map: ObstacleMap,
+    center_xy: np.ndarray,
+    normal_xy: np.ndarray,
+    width_m: float,
+    reach_m: float = 0.8,
+    band_m: float = 0.1,
+) -> bool:
+    """Whether the map shows open floor, not wall, along the threshold's line beside the
+    opening: on either side, from 0.1 m past the jamb out to ``reach_m`` beyond it.
+
+    Each position along the line is *wall* when an occupied cell lies within ``band_m`` across
+    the line (the wall's thickness and the line's own error), *floor* when every cell there is
+    observed free, and unknown otherwise. A side is open when at least 0.2 m of it is floor and
+    floor outnumbers wall there.
+    """
+    m = obstacle_map
+    n = np.asarray(normal_xy, dtype=float)
+    along = np.array([-n[1], n[0]])
+    lateral = np.arange(width_m / 2 + 0.1, width_m / 2 + reach_m, m.resolution_m / 2)
+    across = np.arange(-band_m, band_m + 1e-9, m.resolution_m / 2)
+    min_floor = int(np.ceil(0.2 / (m.resolution_m / 2)))
+    for side in (-1.0, 1.0):
+        pts = (
+            np.asarray(center_xy, dtype=float)
+            + side * lateral[:, None, None] * along
+            + across[None, :, None] * n
+        )
+        wall = m.sample(m.occupied, pts, outside=False).any(axis=1)
+        floor = m.sample(m.free, pts, outside=False).all(axis=1) & ~wall
+        if floor.sum() >= min_floor and floor.sum() > wall.sum():
+            return True
+    return False

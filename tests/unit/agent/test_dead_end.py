@@ -12,7 +12,7 @@ from optisight.evaluation.config import EVAL_SIM_CONFIG, RunConfig
 from optisight.evaluation.runner import run_episode
 from optisight.evaluation.trace import read_trace
 from optisight.mapping import ObstacleMap
-from optisight.mapping.enclosure import region_beyond
+from optisight.mapping.enclosure import open_beside, region_beyond
 from optisight.reports.failures import regions
 from optisight.scenarios.suites import get_scenario
 
@@ -57,6 +57,30 @@ def test_a_closet_whose_walls_were_seen_but_not_its_floor_is_enclosed():
     region = region_beyond(m, np.array([0.5, 0.0]), DOOR_XY, NORMAL)
     assert region.enclosed and region.frontier_cells > 0  # the unseen floor is inside the walls
     assert 0.5 < region.area_m2 < 1.4
+
+
+def _floor(m: ObstacleMap, x0: float, x1: float, y0: float, y1: float) -> None:
+    for x in np.arange(x0, x1, 0.025):
+        for y in np.arange(y0, y1, 0.025):
+            m.mark_free((x, y), 0.03)
+
+
+def test_a_doorway_has_wall_beside_it_and_a_gap_between_furniture_has_floor():
+    in_wall = ObstacleMap(center_xy=(0.0, 0.0))
+    _floor(in_wall, -2.0, 2.0, -2.0, 2.0)
+    _walls(in_wall, [((0.0, -2.0), (0.0, -0.45)), ((0.0, 0.45), (0.0, 2.0))])
+    assert not open_beside(in_wall, DOOR_XY, NORMAL, 0.9)
+    gap = ObstacleMap(center_xy=(0.0, 0.0))
+    _floor(gap, -2.0, 2.0, -2.0, 2.0)
+    _walls(gap, [((-0.3, -0.95), (0.3, -0.95)), ((-0.3, -0.45), (0.3, -0.45))])  # a chest
+    _walls(gap, [((-0.3, 0.45), (0.3, 0.45)), ((-0.3, 0.6), (0.3, 0.6))])  # a shelf beyond it
+    for y in np.arange(-0.95, -0.44, 0.02):
+        gap.mark_obstacle((0.0, y), 0.03)
+    for y in np.arange(0.45, 0.61, 0.02):
+        gap.mark_obstacle((0.0, y), 0.03)
+    assert open_beside(gap, DOOR_XY, NORMAL, 0.9)  # floor past the shelf, 0.15 m deep
+    unseen = ObstacleMap(center_xy=(0.0, 0.0))  # nothing observed beside the opening
+    assert not open_beside(unseen, DOOR_XY, NORMAL, 0.9)
 
 
 def test_the_room_side_of_the_line_is_never_enclosed():

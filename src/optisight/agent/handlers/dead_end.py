@@ -22,7 +22,7 @@ import math
 from optisight.agent.base import Decision, State
 from optisight.agent.belief import DeadEnd, distance_m
 from optisight.agent.handlers.core import AgentCore
-from optisight.mapping.enclosure import region_beyond
+from optisight.mapping.enclosure import open_beside, region_beyond
 from optisight.perception.door_target import DoorTarget
 from optisight.types import Action, Observation
 
@@ -36,6 +36,9 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
     taken = b.accepted_dead_end
     if taken is not None and distance_m(taken.center_xy, door.center_xy) < cfg.dead_end_radius_m:
         return None  # taken back when nothing else was left
+    if open_beside(core.map, door.center_xy, door.normal_xy, door.width_m):
+        reason = "open floor beside it along its line (a gap between furniture, not a doorway)"
+        return _drop(core, state, obs, door, reason, 0.0)
     if b.looked_around_at is not door:
         heading = float(math.atan2(door.normal_xy[1], door.normal_xy[0]))
         ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)
@@ -67,7 +70,15 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
         return None  # the only doorway known, with room beyond it: the best there is
     else:
         reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
-    remember_dead_end(core, door, reason, obs.step, region.area_m2 if region.enclosed else 0.0)
+    return _drop(core, state, obs, door, reason, region.area_m2 if region.enclosed else 0.0)
+
+
+def _drop(
+    core: AgentCore, state: State, obs: Observation, door: DoorTarget, reason: str, m2: float
+) -> Decision:
+    """Remember ``door`` as a dead end, drop it as the target and search again."""
+    b = core.belief
+    remember_dead_end(core, door, reason, obs.step, m2)
     b.door, b.plan, core.follower = None, None, None
     b.turned_deg, b.ask_on_arrival = 0.0, True
     return core.goto(state, State.SEARCH, f"dead end: {reason}; look for another doorway")
