@@ -123,6 +123,8 @@ class Belief:
         look_turns_left: ... and has this many turns of that look left.
         threshold_hits: Target threshold centres (world) of the collisions in a target's
             opening.
+        guard_turn_step: The observation step at which Navigate last turned to face its
+            waypoint exactly because the move ahead was blocked on the map.
         trail: The robot's estimated positions, one per frame (world, metres).
         start_xy: Where the episode started (the estimate of the first frame): every doorway's
             normal is oriented away from this side, so the start room's side of a doorway does
@@ -173,6 +175,7 @@ class Belief:
     accepted_dead_end: DoorTarget | None = None
     looked_before_commit: bool = False
     look_turns_left: int = 0
+    guard_turn_step: int = -10
     trail: list[np.ndarray] = field(default_factory=list)
     start_xy: np.ndarray | None = None
 

@@ -218,8 +218,9 @@ class AgentCore:
             return False
         return self.safe_forward_m(obs, action.amount) < action.amount
 
-    def safe_forward_m(self, obs: Observation, amount_m: float) -> float:
-        """How far (up to ``amount_m``) the robot can drive straight ahead before its footprint
+    def safe_forward_m(self, obs: Observation, amount_m: float, *, backward: bool = False) -> float:
+        """How far (up to ``amount_m``) the robot can drive straight ahead (or back, with
+        ``backward``) before its footprint
         comes closer to an occupied cell of its own map than the robot radius, and closer than
         it already is: the last guard before a collision with anything the map shows. The
         clearance is measured to cell centres (noisy depth draws obstacles a little larger
@@ -228,6 +229,7 @@ class AgentCore:
         step = m.resolution_m / 2
         dist = np.append(np.arange(step, amount_m, step), amount_m)
         heading = np.array([np.cos(obs.pose.yaw_rad), np.sin(obs.pose.yaw_rad)])
+        heading = -heading if backward else heading
         pts = np.vstack([obs.pose.xy, obs.pose.xy + dist[:, None] * heading])
         clear = m.sample(m.clearance_m("any"), pts, outside=np.inf)
         bad = np.flatnonzero((clear[1:] < m.config.robot_radius_m) & (clear[1:] < clear[0] - 1e-3))

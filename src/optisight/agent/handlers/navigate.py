@@ -3,6 +3,8 @@ once the robot believes it is past the threshold (paper: re-scan every 15 contro
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from optisight.agent.base import Decision, State
@@ -10,6 +12,7 @@ from optisight.agent.belief import came_through, signed_distance_past
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.dead_end import check_beyond
 from optisight.agent.handlers.recover import enter_recover
+from optisight.geometry.camera import bearing_in_base
 from optisight.perception.door_target import DoorTarget
 from optisight.planning import path_is_clear
 from optisight.types import Action, ActionKind, Observation
@@ -43,9 +46,14 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
     action = core.controller.command(obs.pose, follower.current)
     if core.forward_blocked(obs, action):
         safe = core.safe_forward_m(obs, action.amount)
-        if safe < core.map.resolution_m:  # not even a cell: replan or check beyond
-            return blocked_ahead(core, obs, door)
-        action = Action.forward(safe)
+        if safe >= core.map.resolution_m:
+            action = Action.forward(safe)
+        else:  # not even a cell: face the waypoint exactly once, then replan or check beyond
+            bearing = math.degrees(float(bearing_in_base(obs.pose, follower.current)))
+            if abs(bearing) < 1.0 or b.guard_turn_step == obs.step - 1:
+                return blocked_ahead(core, obs, door)
+            b.guard_turn_step = obs.step
+            return core.act(N, N, Action.turn(bearing), "blocked ahead: face the waypoint exactly")
     b.steps_since_scan += 1
     if action.kind is ActionKind.MOVE_FORWARD:
         b.blocked_rescans = 0
@@ -70,6 +78,10 @@ def blocked_ahead(core: AgentCore, obs: Observation, door: DoorTarget) -> Decisi
         b.blocked_rescans = 0
         reason = "invalid path: a mapped obstacle ahead after replanning"
         return enter_recover(core, N, reason, obs, None)
+    back = core.safe_forward_m(obs, cfg.recover_backoff_m, backward=True)
+    if back >= core.map.resolution_m:  # room behind: replan from where the margins allow
+        why = "a mapped obstacle right ahead: back off and replan"
+        return core.act(N, State.SCAN, Action.backward(back), why)
     return core.goto(N, State.SCAN, "a mapped obstacle right ahead: replan")
 
 
