@@ -89,8 +89,9 @@ def open_beside(
 
     Each position along the line is *wall* when an occupied cell lies within ``band_m`` across
     the line (the wall's thickness and the line's own error), *floor* when every cell there is
-    observed free, and unknown otherwise. A side is open when at least 0.2 m of it is floor and
-    floor outnumbers wall there.
+    observed free, and unknown otherwise. Floor before the first wall position belongs to the
+    opening itself (its centre estimated off along the wall). Past that jamb, a side is open when
+    at least 0.2 m of it is floor and floor outnumbers wall there.
     """
     m = obstacle_map
     n = np.asarray(normal_xy, dtype=float)
@@ -106,6 +107,8 @@ def open_beside(
         )
         wall = m.sample(m.occupied, pts, outside=False).any(axis=1)
         floor = m.sample(m.free, pts, outside=False).all(axis=1) & ~wall
+        first = int(np.argmax(wall)) if wall.any() else len(wall)
+        wall, floor = wall[first:], floor[first:]  # what precedes the jamb is the opening
         if floor.sum() >= min_floor and floor.sum() > wall.sum():
             return True
     return False

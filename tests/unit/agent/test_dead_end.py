@@ -79,6 +79,8 @@ def test_a_doorway_has_wall_beside_it_and_a_gap_between_furniture_has_floor():
     for y in np.arange(0.45, 0.61, 0.02):
         gap.mark_obstacle((0.0, y), 0.03)
     assert open_beside(gap, DOOR_XY, NORMAL, 0.9)  # floor past the shelf, 0.15 m deep
+    shifted = np.array([0.0, 0.55])  # the centre estimated half a width off along its wall
+    assert not open_beside(in_wall, shifted, NORMAL, 0.9)
     unseen = ObstacleMap(center_xy=(0.0, 0.0))  # nothing observed beside the opening
     assert not open_beside(unseen, DOOR_XY, NORMAL, 0.9)
 
