@@ -133,6 +133,7 @@ def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp
         doors = [e for e in events if e["type"] == "door_target" and "choice" in e]
         assert doors, "no doorway was chosen after the spin"
         assert 0 <= doors[0]["choice"] < doors[0]["of"]
+        assert not [e for e in events if e["type"] in ("dead_end_check", "dead_end")]
         runs.append((doors[0]["center_xy"], rec.metrics.total_steps, rec.metrics.outcome))
     centre, _, _ = sc.scene(0).exit_threshold()
     assert math.dist(runs[0][0], centre) < 0.3  # the only doorway of the scene, from depth

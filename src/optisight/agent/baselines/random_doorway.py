@@ -4,9 +4,11 @@ It turns a full circle in ``search_turn_deg`` steps, runs the configured grounde
 and lifts each door detection to a world-frame target (the FSM's localization), merging targets
 whose centres lie within ``MERGE_RADIUS_M``. It then picks ONE of the distinct doorways
 uniformly at random and hands it to the FSM's Scan / Navigate / Recover handlers, which plan
-around obstacles and drive through it. No reasoner judges the candidates and nothing is
-remembered about dead ends: it measures what "find any opening and go" scores on a suite (on
-scenes with several doorways it should succeed about once per doorway count).
+around obstacles and drive through it. No reasoner judges the candidates, nothing is
+remembered about dead ends, and the FSM's checks before claiming (the dead end beyond the
+threshold, the wall beside the opening) are off: it claims past the first threshold it drives
+through. It measures what "find any opening and go" scores on a suite (on scenes with several
+doorways it should succeed about once per doorway count).
 
 The random generator is seeded from the first frame (its depth image), which is a function of
 (scenario, seed, config) alone, so every run is reproducible.
@@ -14,6 +16,7 @@ The random generator is seeded from the first frame (its depth image), which is 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from typing import Any
 
@@ -130,5 +133,6 @@ def build_random_doorway(context: PolicyContext) -> RandomDoorwayPolicy:
     """The registry factory of ``random-doorway`` (it takes no oracle; the reasoner is asked
     only by Recover, as in the FSM)."""
     components = context.components
-    agent = OptiSightAgent(components.grounder(), components.reasoner(), context.agent_config)
+    config = dataclasses.replace(context.agent_config, dead_end_check=False)
+    agent = OptiSightAgent(components.grounder(), components.reasoner(), config)
     return RandomDoorwayPolicy(agent)
