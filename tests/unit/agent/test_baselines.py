@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 import math
 import threading
+from dataclasses import replace
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
 
 from optisight.agent.config import AgentConfig
 from optisight.agent.registry import policy_names
-from optisight.evaluation.config import RunConfig
+from optisight.evaluation.config import EVAL_SIM_CONFIG, RunConfig
 from optisight.evaluation.runner import run_episode
 from optisight.evaluation.trace import read_trace
 from optisight.scenarios.suites import get_scenario
@@ -133,11 +134,26 @@ def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp
         doors = [e for e in events if e["type"] == "door_target" and "choice" in e]
         assert doors, "no doorway was chosen after the spin"
         assert 0 <= doors[0]["choice"] < doors[0]["of"]
-        assert not [e for e in events if e["type"] in ("dead_end_check", "dead_end")]
         runs.append((doors[0]["center_xy"], rec.metrics.total_steps, rec.metrics.outcome))
     centre, _, _ = sc.scene(0).exit_threshold()
     assert math.dist(runs[0][0], centre) < 0.3  # the only doorway of the scene, from depth
     assert runs[0] == runs[1]  # seeded from the first frame: the same run twice
+
+
+def test_random_doorway_claims_past_the_first_threshold_it_drives_through(tmp_path):
+    sc = get_scenario("house-smoke-single-obstacle-v1")  # seed 2 draws the closet
+    cfg = RunConfig(
+        sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"),
+        agent="random-doorway",
+        agent_config=AgentConfig(max_actions=200),
+    )
+    rec = run_episode(sc, 2, cfg, tmp_path)
+    events = read_trace(tmp_path / "trace.jsonl")
+    (door,) = [e for e in events if e["type"] == "door_target" and "choice" in e]
+    centre, _, width_m = sc.scene(2).exit_threshold()
+    assert math.dist(door["center_xy"], centre) > width_m  # not the way out
+    assert not [e for e in events if e["type"] in ("dead_end_check", "dead_end")]
+    assert rec.metrics is not None and rec.metrics.claimed_success
 
 
 def test_oracle_path_follows_the_true_pose_under_realistic_sensing(tmp_path):
