@@ -105,8 +105,9 @@ def open_beside(
             + side * lateral[:, None, None] * along
             + across[None, :, None] * n
         )
-        wall = m.sample(m.occupied, pts, outside=False).any(axis=1)
-        floor = m.sample(m.free, pts, outside=False).all(axis=1) & ~wall
+        wall = np.asarray(np.asarray(m.sample(m.occupied, pts, outside=False)).any(axis=1))
+        seen_free = np.asarray(m.sample(m.free, pts, outside=False)).all(axis=1)
+        floor = np.asarray(seen_free & ~wall)
         first = int(np.argmax(wall)) if wall.any() else len(wall)
         wall, floor = wall[first:], floor[first:]  # what precedes the jamb is the opening
         if floor.sum() >= min_floor and floor.sum() > wall.sum():

@@ -44,7 +44,7 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
         return core.goto(N, State.SCAN, "new obstacle on the path: replan")
     follower = core.follower
     action = core.controller.command(obs.pose, follower.current)
-    if core.forward_blocked(obs, action):
+    if core.forward_blocked(obs, action) and follower.current is not None:
         safe = core.safe_forward_m(obs, action.amount)
         if safe >= core.map.resolution_m:
             action = Action.forward(safe)
