@@ -75,13 +75,12 @@ def step_frontier_leg(core: AgentCore, obs: Observation) -> Decision | None:
     if follower is None:
         return None
     follower.advance(obs.pose)
-    if follower.done or b.explore_steps >= cfg.frontier_leg_steps:
-        core.explore_follower = None
-        b.turned_deg = 0.0
-        return None
-    action = core.controller.command(obs.pose, follower.current)
-    if core.forward_blocked(obs, action):  # the map changed under the leg: Search sweeps
+    over = follower.done or b.explore_steps >= cfg.frontier_leg_steps
+    action = None if over else core.controller.command(obs.pose, follower.current)
+    if action is not None and core.forward_blocked(obs, action):  # the map changed under it
         core.emit({"type": "guard", "step": obs.step, "state": S.value})
+        over = True
+    if over or action is None:
         core.explore_follower = None
         b.turned_deg = 0.0
         return None

@@ -44,16 +44,16 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
         return core.goto(N, State.SCAN, "new obstacle on the path: replan")
     follower = core.follower
     action = core.controller.command(obs.pose, follower.current)
-    if core.forward_blocked(obs, action) and follower.current is not None:
-        safe = core.safe_forward_m(obs, action.amount)
-        if safe >= core.map.resolution_m:
-            action = Action.forward(safe)
-        else:  # not even a cell: face the waypoint exactly once, then replan or check beyond
+    if action.kind is ActionKind.MOVE_FORWARD and follower.current is not None:
+        safe = core.safe_forward_m(obs, action.amount)  # the move, shortened to what the map allows
+        if safe < min(action.amount, core.map.resolution_m):
+            # not even a cell: face the waypoint exactly once, then replan or check beyond
             bearing = math.degrees(float(bearing_in_base(obs.pose, follower.current)))
             if abs(bearing) < 1.0 or b.guard_turn_step == obs.step - 1:
                 return blocked_ahead(core, obs, door)
             b.guard_turn_step = obs.step
             return core.act(N, N, Action.turn(bearing), "blocked ahead: face the waypoint exactly")
+        action = Action.forward(safe)
     b.steps_since_scan += 1
     if action.kind is ActionKind.MOVE_FORWARD:
         b.blocked_rescans = 0
