@@ -281,7 +281,6 @@ class Localizer:
         window: tuple[float, float],
     ) -> MatchResult:
         cfg = self.config
-        field = np.exp(-0.5 * (grid.clearance_m("any") / cfg.sigma_m) ** 2)
         yaws = _axis(window[0], cfg.yaw_step_deg)
         shifts = _axis(window[1], cfg.shift_step_m)
         sx, sy = np.meshgrid(shifts, shifts, indexing="ij")
@@ -291,7 +290,7 @@ class Localizer:
         c, s = np.cos(th)[:, None], np.sin(th)[:, None]
         rot = np.stack([c * rel[:, 0] - s * rel[:, 1], s * rel[:, 0] + c * rel[:, 1]], -1)
         q = rot[:, None] + robot_xy + sxy[None, :, None]  # (K, S, N, 2)
-        lik = _bilinear(field, grid, q)
+        lik = _likelihood(grid.clearance_m("any"), cfg.sigma_m, grid, q)
         score = lik.mean(axis=-1)  # (K, S)
         k0 = int(np.argmin(np.abs(yaws)))
         s0 = int(np.argmin(np.abs(sxy).sum(axis=1)))
@@ -343,14 +342,28 @@ def _near_seen(points: np.ndarray, grid: ObstacleMap, radius_m: float) -> np.nda
     return grid.sample(seen, points, outside=False)
 
 
-def _bilinear(layer: np.ndarray, grid: ObstacleMap, xy: np.ndarray) -> np.ndarray:
-    """``layer`` (defined at cell centres) interpolated bilinearly at world points ``(..., 2)``;
-    0 outside the window. Nearest-cell lookups would make the score flat within a cell and
-    let a half-cell shift win on quantization alone."""
+def _likelihood(
+    clearance_m: np.ndarray, sigma_m: float, grid: ObstacleMap, xy: np.ndarray
+) -> np.ndarray:
+    """The likelihood field ``exp(-d^2 / 2 sigma^2)`` (``d`` the clearance at cell centres)
+    interpolated bilinearly at world points ``(..., 2)``; 0 outside the window.
+
+    Nearest-cell lookups would make the score flat within a cell and let a half-cell shift win
+    on quantization alone. The field is evaluated only over the cells the points can touch (the
+    same values as over the whole map: the interpolation reads the 4 cells around a point).
+    """
     f = (xy - grid.origin_xy) / grid.resolution_m - 0.5
-    rows_cols = [f[..., 1].ravel(), f[..., 0].ravel()]
+    cols, rows = f[..., 0].ravel(), f[..., 1].ravel()
+    if not rows.size:
+        return np.zeros(xy.shape[:-1])
+    ny, nx = clearance_m.shape
+    r0, c0 = (max(math.floor(v.min()), 0) for v in (rows, cols))
+    r1, c1 = (min(math.floor(v.max()) + 2, n) for v, n in ((rows, ny), (cols, nx)))
+    if r1 <= r0 or c1 <= c0:  # every point outside the window
+        return np.zeros(xy.shape[:-1])
+    field = np.exp(-0.5 * (clearance_m[r0:r1, c0:c1] / sigma_m) ** 2)
     out = ndimage.map_coordinates(
-        layer, rows_cols, order=1, mode="grid-constant", cval=0.0, prefilter=False
+        field, [rows - r0, cols - c0], order=1, mode="grid-constant", cval=0.0, prefilter=False
     )
     return out.reshape(xy.shape[:-1])
 

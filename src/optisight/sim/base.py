@@ -40,6 +40,10 @@ class SimConfig:
         depth_far_m: Depth beyond this is reported as ``inf``.
         render_segmentation: Render the instance segmentation (ground truth) each step.
         shadows: Render shadows (slower on a CPU renderer).
+        antialias_samples: MuJoCo only: multisample anti-aliasing samples of the offscreen
+            render (0 = none). Each pixel then reads the surface at its centre, as a depth
+            sensor's pixel does; 4 smooths the colour image's edges at about 2.5 times the
+            render time on a CPU renderer.
         max_steps: The simulator truncates after this many actions (0 = never; the agent's
             own budget usually ends an episode first).
         habitat_gpu_device_id: Habitat-Sim only: the CUDA device its EGL renderer uses; ``-1``
@@ -67,6 +71,7 @@ class SimConfig:
     depth_far_m: float = 20.0
     render_segmentation: bool = True
     shadows: bool = False
+    antialias_samples: int = 0
     max_steps: int = 0
     habitat_gpu_device_id: int = -1
     sensors: SensorConfig = field(default_factory=SensorConfig)
@@ -83,6 +88,11 @@ class SimConfig:
             raise ConfigError(f"hfov_deg must be in [10, 170], got {self.hfov_deg}")
         if self.robot_radius_m <= 0 or self.camera_height_m <= 0:
             raise ConfigError("robot_radius_m and camera_height_m must be positive")
+        if not 0 <= self.antialias_samples <= 16:
+            raise ConfigError(
+                f"antialias_samples must be in [0, 16] (0 = no anti-aliasing), "
+                f"got {self.antialias_samples}"
+            )
         if self.habitat_gpu_device_id < -1:
             raise ConfigError(
                 f"habitat_gpu_device_id must be a CUDA device index >= 0, or -1 to let EGL choose; "

@@ -158,12 +158,15 @@ def _visual(b: SceneBuilder, scene: SceneSpec, config: SimConfig) -> None:
     extent = max(math.hypot(x1 - x0, y1 - y0) / 2.0, 1.0)
     s.stat.extent = extent
     s.stat.center = [(x0 + x1) / 2.0, (y0 + y1) / 2.0, 1.0]
-    # Clip planes are fractions of the extent: fix them in metres.
+    # Clip planes are fractions of the extent: fix them in metres. The far plane is well beyond
+    # depth_far so that the skybox, which the colour pass draws into the depth buffer at a
+    # fraction of it, reads as "nothing hit" (see render.py).
     s.visual.map.znear = ZNEAR_M / extent
-    s.visual.map.zfar = 1.5 * config.depth_far_m / extent
+    s.visual.map.zfar = 3.0 * config.depth_far_m / extent
     s.visual.global_.offwidth = config.width
     s.visual.global_.offheight = config.height
     s.visual.quality.shadowsize = 1024
+    s.visual.quality.offsamples = config.antialias_samples
     s.visual.headlight.ambient = [0.25, 0.25, 0.25]
     s.visual.headlight.diffuse = [0.25, 0.25, 0.25]
     s.visual.headlight.specular = [0.0, 0.0, 0.0]

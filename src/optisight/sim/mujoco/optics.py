@@ -209,6 +209,7 @@ def render_sensor_depth(
     cfg: DepthNoiseConfig,
     intrinsics: CameraIntrinsics,
     T_world_camera: np.ndarray,
+    colour_pass_depth: np.ndarray | None = None,
 ) -> np.ndarray:
     """Render z-depth from ``r``'s current scene with glass hidden and mirror pixels re-cast
     as ``cfg`` asks (``optics`` is ``None`` when neither is wanted).
@@ -221,22 +222,41 @@ def render_sensor_depth(
         cfg: The depth settings (``glass_transparent``, ``mirror_reflected``).
         intrinsics: The camera.
         T_world_camera: The TRUE camera-to-world transform.
+        colour_pass_depth: The depth of the colour pass of this state where it is the
+            depth wanted (:func:`optisight.sim.mujoco.render.one_pass_depth`), used as is;
+            ``None`` renders a depth pass.
 
     Returns:
         ``(H, W) float32`` z-depth in metres.
     """
+    if colour_pass_depth is not None:
+        depth = colour_pass_depth
+    else:
+        depth = _depth_pass(r, compiled, data, optics if hides_glass(optics, cfg) else None)
+    if optics is not None and cfg.mirror_reflected:
+        depth = reflect_mirror_depth(depth, intrinsics, T_world_camera, compiled, data, optics)
+    return np.asarray(depth, dtype=np.float32)
+
+
+def hides_glass(optics: SceneOptics | None, cfg: DepthNoiseConfig) -> bool:
+    """Whether the depth image must be rendered with the scene's glass hidden."""
+    return optics is not None and cfg.glass_transparent and optics.glass_geoms.size > 0
+
+
+def _depth_pass(
+    r: mujoco.Renderer, compiled: CompiledScene, data: mujoco.MjData, glass: SceneOptics | None
+) -> np.ndarray:
+    """One depth render of ``r``'s scene, with ``glass``'s panes hidden when given."""
     model = compiled.model
     hidden = None
-    if optics is not None and cfg.glass_transparent and optics.glass_geoms.size:
-        hidden = hide_glass(model, optics)
+    if glass is not None:
+        hidden = hide_glass(model, glass)
         r.update_scene(data, camera=compiled.camera_id, scene_option=depth_scene_option())
     try:
         r.enable_depth_rendering()
         depth = r.render()
         r.disable_depth_rendering()
     finally:
-        if hidden is not None and optics is not None:
-            restore_groups(model, optics.glass_geoms, hidden)
-    if optics is not None and cfg.mirror_reflected:
-        depth = reflect_mirror_depth(depth, intrinsics, T_world_camera, compiled, data, optics)
-    return np.asarray(depth, dtype=np.float32)
+        if hidden is not None and glass is not None:
+            restore_groups(model, glass.glass_geoms, hidden)
+    return depth

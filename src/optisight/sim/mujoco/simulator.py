@@ -20,7 +20,8 @@ from optisight.errors import RendererError, SimulatorError
 from optisight.geometry.camera import T_world_camera_from_pose, wrap_angle
 from optisight.sim.base import SimConfig
 from optisight.sim.mujoco.compile import CompiledScene, compile_scene
-from optisight.sim.mujoco.optics import SceneOptics, render_sensor_depth
+from optisight.sim.mujoco.optics import SceneOptics, hides_glass, render_sensor_depth
+from optisight.sim.mujoco.render import colour_and_depth, one_pass_depth
 from optisight.sim.sensors.depth import apply_depth_model
 from optisight.sim.sensors.motion import MotionModel, dead_reckon_move, dead_reckon_turn
 from optisight.sim.sensors.rgb import RgbSensor
@@ -81,6 +82,7 @@ class MujocoSimulator:
         self._pose = Pose(0.0, 0.0, 0.0)
         self._estimate = self._pose
         self._optics: SceneOptics | None = None
+        self._one_pass = False  # colour and depth from one render pass (render.one_pass_depth)
         self._motion: MotionModel | None = None
         self._rgb_sensor: RgbSensor | None = None
         self._depth_rng: np.random.Generator | None = None
@@ -151,6 +153,10 @@ class MujocoSimulator:
         if depth_cfg.glass_transparent or depth_cfg.mirror_reflected:
             mujoco.mj_kinematics(compiled.model, self._data)
             self._optics = SceneOptics.of(compiled, self._data)
+        hidden = self._optics.glass_geoms if hides_glass(self._optics, depth_cfg) else []
+        self._one_pass = one_pass_depth(
+            compiled.model, np.asarray(hidden, dtype=int), self.config.antialias_samples
+        )
 
     def close(self) -> None:
         """Release the renderer and model (idempotent)."""
@@ -373,7 +379,11 @@ class MujocoSimulator:
             self._pose, cfg.camera_height_m, self._tilt_rad, cfg.camera_forward_m
         )
         r = self._prepare_render()
-        rgb = r.render()
+        colour_pass_depth = None
+        if self._one_pass:
+            rgb, colour_pass_depth = colour_and_depth(r, c.model)
+        else:
+            rgb = r.render()
         truth = None
         if cfg.render_segmentation:
             r.enable_segmentation_rendering()
@@ -382,7 +392,7 @@ class MujocoSimulator:
             is_geom = seg[..., 1] == _GEOM
             ids = np.where(is_geom, c.geom_instance[np.where(is_geom, seg[..., 0], 0)], -1)
             truth = GroundTruth(ids.astype(np.int32), c.instances, c.openings, self._pose, T_true)
-        depth = self._render_depth(r, intrinsics, T_true)
+        depth = self._render_depth(r, intrinsics, T_true, colour_pass_depth)
         if self._rgb_sensor is not None:
             rgb = self._rgb_sensor.apply(rgb)
         T_est = T_true
@@ -404,12 +414,23 @@ class MujocoSimulator:
         )
 
     def _render_depth(
-        self, r: mujoco.Renderer, intrinsics: CameraIntrinsics, T_true: np.ndarray
+        self,
+        r: mujoco.Renderer,
+        intrinsics: CameraIntrinsics,
+        T_true: np.ndarray,
+        colour_pass_depth: np.ndarray | None,
     ) -> np.ndarray:
         """The depth image: optics (glass, mirror) and the depth model as configured."""
         cfg = self.config
         depth = render_sensor_depth(
-            r, self.compiled, self._data, self._optics, cfg.sensors.depth, intrinsics, T_true
+            r,
+            self.compiled,
+            self._data,
+            self._optics,
+            cfg.sensors.depth,
+            intrinsics,
+            T_true,
+            colour_pass_depth,
         )
         depth = np.where(depth >= cfg.depth_far_m, np.float32(np.inf), depth).astype(np.float32)
         if cfg.sensors.depth.enabled:
