@@ -82,6 +82,8 @@ class Belief:
         find_fail_xy: Where (world, metres) the last Find visit failed, or ``None``.
         steps_since_scan: Control steps in Navigate since the last Scan.
         blocked_rescans: Re-scans in a row caused by an obstacle on the path.
+        door_blocks: Guard stops at the threshold of the doorway centred at ``door_blocks_xy``.
+        door_blocks_xy: The centre (world, metres) of the doorway they were counted at.
         recoveries: Times Recover was entered.
         recover_reason: Why Recover was entered.
         margin_scale: Factor applied to the safety margin after repeated planning failures.
@@ -146,6 +148,8 @@ class Belief:
     find_fail_xy: np.ndarray | None = None
     steps_since_scan: int = 0
     blocked_rescans: int = 0
+    door_blocks: int = 0
+    door_blocks_xy: np.ndarray | None = None
     recoveries: int = 0
     recover_reason: str = ""
     margin_scale: float = 1.0

@@ -120,6 +120,10 @@ class AgentConfig:
         push_on_m: With the waypoints exhausted but not yet past, drive on to this far beyond
             the goal, metres.
         max_blocked_rescans: Re-scans for an obstacle on the path before Recover.
+        max_door_blocks: Times the guard may stop the robot at the target's threshold (within
+            the approach distance plus a robot diameter of its centre) before the doorway is
+            taken for one the robot cannot pass (a closed leaf or pane, a gap the map draws
+            narrower than the robot) and remembered as a dead end.
         path_check_before_m: The route is revalidated up to this far before the threshold
             (the opening's jambs are expected near it), metres.
         path_check_skip_m: The first part of the route near the robot is not revalidated,
@@ -242,6 +246,7 @@ class AgentConfig:
     rescan_every_steps: int = 15
     push_on_m: float = 0.3
     max_blocked_rescans: int = 2
+    max_door_blocks: int = 3
     path_check_before_m: float = 0.45
     path_check_skip_m: float = 0.5
     # Goal and success

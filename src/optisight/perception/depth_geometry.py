@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from optisight.errors import ConfigError
 from optisight.perception.depth_frame import DepthFrame
@@ -391,7 +392,11 @@ class DepthGeometryGrounder:
         through = (beyond | recess) & in_run & (h > -0.05)
         if through.sum() < 5:
             return _reject("too few see-through pixels", edges)
-        s_t = s[through]
+        # the hole's extent from see-through regions, not from the single noisy readings of the
+        # wall beside it that fall behind its face
+        s_t = s[ndimage.binary_opening(through, _REGION)]
+        if not s_t.size:
+            return _reject("too few see-through pixels", edges)
         # pixel centres lie up to one pixel step inside the hole's edges (a step is long along
         # a wall seen at a grazing angle)
         ds = np.abs(np.diff(s, axis=1))[through[:, 1:] & through[:, :-1]]
@@ -513,6 +518,11 @@ class DepthGeometryGrounder:
             "beyond_seen": op.beyond_seen,
         }
         return Detection(label, score, box, mask, SOURCE, attributes)
+
+
+_REGION = np.ones((5, 5), dtype=bool)
+"""A see-through region is at least this many pixels across (wider than the quantization
+stripes and the speckle a noisy wall face shows behind its plane)."""
 
 
 def _reject(reason: str, edges: tuple[str, str]) -> _Opening | None:

@@ -38,7 +38,7 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
         return None  # taken back when nothing else was left
     if open_beside(core.map, door.center_xy, door.normal_xy, door.width_m):
         reason = "open floor beside it along its line (a gap between furniture, not a doorway)"
-        return _drop(core, state, obs, door, reason, 0.0)
+        return drop_dead_end(core, state, obs, door, reason, 0.0)
     if b.looked_around_at is not door:
         heading = float(math.atan2(door.normal_xy[1], door.normal_xy[0]))
         ahead = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.dead_end_ahead_m)
@@ -70,11 +70,16 @@ def check_beyond(core: AgentCore, state: State, obs: Observation) -> Decision | 
         return None  # the only doorway known, with room beyond it: the best there is
     else:
         reason = f"enclosed beyond the threshold ({region.area_m2:.1f} m2, no frontier)"
-    return _drop(core, state, obs, door, reason, region.area_m2 if region.enclosed else 0.0)
+    return drop_dead_end(core, state, obs, door, reason, region.area_m2 if region.enclosed else 0.0)
 
 
-def _drop(
-    core: AgentCore, state: State, obs: Observation, door: DoorTarget, reason: str, m2: float
+def drop_dead_end(
+    core: AgentCore,
+    state: State,
+    obs: Observation,
+    door: DoorTarget,
+    reason: str,
+    m2: float = 0.0,
 ) -> Decision:
     """Remember ``door`` as a dead end, drop it as the target and search again."""
     b = core.belief

@@ -31,14 +31,14 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
         prompts = (b.find_phrase, *DOOR_PROMPTS)
     dets = [d for d in core.detect(obs, prompts, candidates=pursuing) if d.score > 0]
     det, target = pick_for_find(core, obs, dets)
-    if det is not None:
-        turn = _centring_turn(core, obs, det)
-        if turn is not None:
-            b.find_pass += 1
-            return core.act(F, F, Action.turn(turn), "bring the whole target into view")
+    turn = None if det is None else _centring_turn(core, obs, det)
     b.find_pass += 1
     if target is not None:
+        # a whole opening localized off-centre is a pass too: close by, the centred view may
+        # show only the opening, with no wall beside it to find it in
         b.find_targets.append(target)
+    if turn is not None:
+        return core.act(F, F, Action.turn(turn), "bring the whole target into view")
     enough = len(b.find_targets) >= cfg.find_min_passes and (
         len(b.find_targets) >= cfg.find_passes or agree(b.find_targets, cfg.find_agree_m)
     )

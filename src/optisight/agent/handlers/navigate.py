@@ -8,9 +8,9 @@ import math
 import numpy as np
 
 from optisight.agent.base import Decision, State
-from optisight.agent.belief import came_through, signed_distance_past
+from optisight.agent.belief import came_through, distance_m, signed_distance_past
 from optisight.agent.handlers.core import AgentCore
-from optisight.agent.handlers.dead_end import check_beyond
+from optisight.agent.handlers.dead_end import check_beyond, drop_dead_end
 from optisight.agent.handlers.recover import enter_recover
 from optisight.geometry.camera import bearing_in_base
 from optisight.perception.door_target import DoorTarget
@@ -73,6 +73,9 @@ def blocked_ahead(core: AgentCore, obs: Observation, door: DoorTarget) -> Decisi
         checked = check_beyond(core, N, obs)
         if checked is not None:
             return checked
+    if _count_door_block(core, obs, door) > cfg.max_door_blocks:
+        reason = f"the robot's map leaves no way through it ({cfg.max_door_blocks} stops there)"
+        return drop_dead_end(core, N, obs, door, reason)
     b.blocked_rescans += 1
     if b.blocked_rescans > cfg.max_blocked_rescans:
         b.blocked_rescans = 0
@@ -83,6 +86,22 @@ def blocked_ahead(core: AgentCore, obs: Observation, door: DoorTarget) -> Decisi
         why = "a mapped obstacle right ahead: back off and replan"
         return core.act(N, State.SCAN, Action.backward(back), why)
     return core.goto(N, State.SCAN, "a mapped obstacle right ahead: replan")
+
+
+def _count_door_block(core: AgentCore, obs: Observation, door: DoorTarget) -> int:
+    """Count a guard stop at ``door``'s threshold; returns the count for this doorway (0 when
+    the robot stopped elsewhere). A re-localized target within the dead-end radius of the
+    doorway counted at is the same doorway."""
+    b, cfg = core.belief, core.config
+    near = cfg.approach_m + 2.0 * core.map.config.robot_radius_m
+    if distance_m(obs.pose.xy, door.center_xy) > near:
+        return 0
+    same = b.door_blocks_xy is not None and (
+        distance_m(b.door_blocks_xy, door.center_xy) < cfg.dead_end_radius_m
+    )
+    b.door_blocks = b.door_blocks + 1 if same else 1
+    b.door_blocks_xy = door.center_xy.copy()
+    return b.door_blocks
 
 
 def path_still_clear(core: AgentCore, obs: Observation, *, force: bool = False) -> bool:

@@ -55,6 +55,35 @@ def test_an_off_centre_target_is_centred_beyond_find_off_centre_deg(
     assert (d.reason == "bring the whole target into view") is centres
 
 
+def test_an_off_centre_whole_target_is_kept_as_a_pass_when_the_centred_view_loses_it(
+    world, kit
+) -> None:
+    obs = world.observe(SINGLE, Pose(2.0, 0.8, NORTH + math.radians(28.0)))
+    truth = make_grounder("sim-semantic")
+    seen = {"first": True}
+
+    def once(o):  # the doorway is found in the first view only
+        found = truth.detect(o, ["doorway"]) if seen["first"] else []
+        seen["first"] = False
+        return found
+
+    core, events = kit.core(obs, grounder=kit.Grounder(fn=once), find_passes=3)
+    core.belief.state = State.FIND
+    d = handle_find(core, obs)
+    assert d.reason == "bring the whole target into view"
+    assert len(core.belief.find_targets) == 1  # localized before turning
+    while d.next_state is State.FIND:
+        d = handle_find(core, obs)
+    assert d.next_state is State.SCAN and d.reason == "target localized in 3D"
+    door = core.belief.door
+    assert (
+        door is not None
+        and abs(door.center_xy[0] - 2.0) < 0.2
+        and abs(door.center_xy[1] - 4.0) < 0.2
+    )
+    assert [e["passes"] for e in events if e["type"] == "door_target"] == [1]
+
+
 def _target(x_m: float) -> DoorTarget:
     return DoorTarget(
         center_xy=np.array([x_m, 4.0]),

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from optisight.agent.base import State
+from optisight.agent.handlers.navigate import blocked_ahead
 from optisight.types import Action, Pose
 
 SINGLE = "smoke-single-obstacle-v1"  # 4 x 4 m, exit at (2.0, 4.0) north, box at (2.0, 2.0)
@@ -55,3 +56,25 @@ def test_navigate_replans_instead_of_driving_into_a_mapped_obstacle(world, kit) 
     assert decisions[-1].next_state is State.SCAN and "right ahead" in decisions[-1].reason
     assert rig.of_type("guard")  # it crept up to the ring, never onto it
     assert np.linalg.norm(obs.pose.xy - x0) < 0.3 - rig.agent.config.map.robot_radius_m + 0.02
+
+
+def test_a_doorway_the_guard_keeps_stopping_at_becomes_a_dead_end(world, kit) -> None:
+    near = Pose(2.0, 3.3, math.pi / 2)  # 0.7 m before the exit at (2.0, 4.0)
+    obs, core, events = _core(world, kit, near)
+    door = world.door(SINGLE, Pose(2.0, 0.8, math.pi / 2))  # localized from afar
+    b, limit = core.belief, core.config.max_door_blocks
+    b.door = door
+    far_obs = world.observe(SINGLE, Pose(2.0, 1.0, math.pi / 2))
+    blocked_ahead(core, far_obs, door)  # stopped far from the threshold: not counted
+    assert b.door_blocks == 0
+    for _ in range(limit):
+        b.blocked_rescans = 0  # the robot drove on in between
+        d = blocked_ahead(core, obs, door)
+        assert "right ahead" in d.reason and d.next_state is State.SCAN
+    assert b.door_blocks == limit and not b.dead_ends
+    d = blocked_ahead(core, obs, door)
+    assert d.next_state is State.SEARCH and "leaves no way through it" in d.reason
+    assert b.door is None and [e.door for e in b.dead_ends] == [door]
+    assert [e["reason"] for e in events if e["type"] == "dead_end"] == [
+        f"the robot's map leaves no way through it ({limit} stops there)"
+    ]
