@@ -18,7 +18,8 @@ charged to its own section, not to its caller), giving exclusive time per sectio
   pixels, shadow bands and grazing masks; RGB noise and exposure; motion noise), zero with
   ideal sensing;
 * ``simulate`` — the rest of ``MujocoSimulator.step`` (collision sweeps, state updates);
-* ``grounding`` — grounder ``detect`` calls;
+* ``grounding`` — grounder ``detect`` (and depth geometry's ``detect_candidates``) calls;
+* ``localization`` — the scan-to-map matching of each frame (``Localizer.correct``);
 * ``reasoning`` — reasoner ``ask`` calls (the heuristic's own grounder calls count as grounding);
 * ``mapping_planning`` — obstacle-map integration/marking and waypoint planning;
 * ``agent`` — the rest of the policy's ``act`` (FSM logic, control);
@@ -92,9 +93,11 @@ def instrument(timer: SectionTimer) -> None:
     timer.wrap(MujocoSimulator, "step", "simulate")
     timer.wrap(MujocoSimulator, "reset", "setup")
     _instrument_sensors(timer)
-    _wrap_optional(
-        timer, "optisight.perception.depth_geometry", "DepthGeometryGrounder", "detect", "grounding"
-    )
+    for name in ("detect", "detect_candidates"):  # Find and the marks ask for candidates
+        _wrap_optional(
+            timer, "optisight.perception.depth_geometry", "DepthGeometryGrounder", name, "grounding"
+        )
+    _wrap_optional(timer, "optisight.mapping.localizer", "Localizer", "correct", "localization")
     _wrap_optional(
         timer, "optisight.perception.sim_semantic", "SimSemanticGrounder", "detect", "grounding"
     )

@@ -141,16 +141,16 @@ def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp
 
 
 def test_random_doorway_claims_past_the_first_threshold_it_drives_through(tmp_path):
-    sc = get_scenario("house-smoke-single-obstacle-v1")  # seed 2 draws the closet
+    sc = get_scenario("house-smoke-semantic-disambiguation-v1")  # seed 5 draws a dead end
     cfg = RunConfig(
         sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"),
         agent="random-doorway",
         agent_config=AgentConfig(max_actions=200),
     )
-    rec = run_episode(sc, 2, cfg, tmp_path)
+    rec = run_episode(sc, 5, cfg, tmp_path)
     events = read_trace(tmp_path / "trace.jsonl")
     (door,) = [e for e in events if e["type"] == "door_target" and "choice" in e]
-    centre, _, width_m = sc.scene(2).exit_threshold()
+    centre, _, width_m = sc.scene(5).exit_threshold()
     assert math.dist(door["center_xy"], centre) > width_m  # not the way out
     assert not [e for e in events if e["type"] in ("dead_end_check", "dead_end")]
     assert rec.metrics is not None and rec.metrics.claimed_success

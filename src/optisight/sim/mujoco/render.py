@@ -30,7 +30,7 @@ def colour_and_depth(r: mujoco.Renderer, model: mujoco.MjModel) -> tuple[np.ndar
         model: Its model (the clipping planes).
 
     Returns:
-        What ``r.render()`` returns with depth rendering off and on, in that order.
+        The image ``r.render()`` returns and the depth its depth pass returns (see above).
     """
     context = r._mjr_context  # the renderer's own (private) GL context and viewport
     if context is None:
@@ -71,6 +71,12 @@ def translucent_geoms(model: mujoco.MjModel) -> np.ndarray:
     use_mat = (mat >= 0) & np.all(np.isclose(model.geom_rgba, _DEFAULT_RGBA), axis=1)
     alpha[use_mat] = model.mat_rgba[mat[use_mat], 3]
     return np.flatnonzero(alpha < 1.0)
+
+
+def reads_both(r: mujoco.Renderer) -> bool:
+    """Whether this MuJoCo version's renderer exposes the context :func:`colour_and_depth`
+    reads from (private attributes: without them every frame takes two passes)."""
+    return all(hasattr(r, a) for a in ("_mjr_context", "_gl_context", "_rect"))
 
 
 def one_pass_depth(model: mujoco.MjModel, hidden_glass: np.ndarray, samples: int) -> bool:

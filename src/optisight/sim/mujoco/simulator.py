@@ -21,7 +21,7 @@ from optisight.geometry.camera import T_world_camera_from_pose, wrap_angle
 from optisight.sim.base import SimConfig
 from optisight.sim.mujoco.compile import CompiledScene, compile_scene
 from optisight.sim.mujoco.optics import SceneOptics, hides_glass, render_sensor_depth
-from optisight.sim.mujoco.render import colour_and_depth, one_pass_depth
+from optisight.sim.mujoco.render import colour_and_depth, one_pass_depth, reads_both
 from optisight.sim.sensors.depth import apply_depth_model
 from optisight.sim.sensors.motion import MotionModel, dead_reckon_move, dead_reckon_turn
 from optisight.sim.sensors.rgb import RgbSensor
@@ -153,9 +153,11 @@ class MujocoSimulator:
         if depth_cfg.glass_transparent or depth_cfg.mirror_reflected:
             mujoco.mj_kinematics(compiled.model, self._data)
             self._optics = SceneOptics.of(compiled, self._data)
-        hidden = self._optics.glass_geoms if hides_glass(self._optics, depth_cfg) else []
-        self._one_pass = one_pass_depth(
-            compiled.model, np.asarray(hidden, dtype=int), self.config.antialias_samples
+        hidden = np.zeros(0, dtype=int)
+        if self._optics is not None and hides_glass(self._optics, depth_cfg):
+            hidden = self._optics.glass_geoms
+        self._one_pass = reads_both(self._renderer) and one_pass_depth(
+            compiled.model, hidden, self.config.antialias_samples
         )
 
     def close(self) -> None:
