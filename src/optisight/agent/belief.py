@@ -81,7 +81,9 @@ class Belief:
         find_failures: Find visits in a row that ended without a target.
         find_fail_xy: Where (world, metres) the last Find visit failed, or ``None``.
         steps_since_scan: Control steps in Navigate since the last Scan.
-        blocked_rescans: Re-scans in a row caused by an obstacle on the path.
+        blocked_rescans: Re-scans caused by an obstacle on the path since the robot last
+            got ``block_progress_m`` away from ``blocked_xy`` ...
+        blocked_xy: ... where (world, metres) the last one was, or ``None``.
         door_blocks: Guard stops at the threshold of the doorway centred at ``door_blocks_xy``.
         door_blocks_xy: The centre (world, metres) of the doorway they were counted at.
         recoveries: Times Recover was entered.
@@ -113,8 +115,13 @@ class Belief:
         offer: The marks offered with the pending or last reasoner request, or ``None`` ...
         offer_obs: ... and the observation they were proposed on (a chosen mark is localized
             on it).
-        bumps: Obstacles found only by bumping into them (glass: invisible to depth), as
-            world segments ``(a_xy, b_xy)``; they are re-marked on the map after every frame.
+        bump_contacts: Contact points of collisions with something depth does not see
+            (glass), with the robot's heading there, as ``(contact_xy, heading_xy)``.
+        frame_panes: Thresholds of doorways found closed by such a pane (a glass door fills
+            its frame), world segments ``(a_xy, b_xy)``.
+        bumps: The panes the contacts imply (see
+            :func:`optisight.agent.handlers.recover.bump_panes`) and the frame panes; re-marked
+            on the map after every frame.
         unlocalized_scans: Scans in a row that did not re-localize the target.
         relocalized_at_step: The observation step of the last re-localization attempt.
         tried: Candidate doorways already pursued (world threshold centres).
@@ -148,6 +155,7 @@ class Belief:
     find_fail_xy: np.ndarray | None = None
     steps_since_scan: int = 0
     blocked_rescans: int = 0
+    blocked_xy: np.ndarray | None = None
     door_blocks: int = 0
     door_blocks_xy: np.ndarray | None = None
     recoveries: int = 0
@@ -171,6 +179,8 @@ class Belief:
     find_phrase: str | None = None
     offer: MarkedCandidates | None = None
     offer_obs: Observation | None = None
+    bump_contacts: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    frame_panes: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
     bumps: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
     unlocalized_scans: int = 0
     relocalized_at_step: int = -10

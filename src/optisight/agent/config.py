@@ -85,6 +85,11 @@ class AgentConfig:
             sweep rotation turns this much (the paper's 10 deg steps are a VLM's decision
             points; the grounder needs far fewer views: 30 deg steps still overlap each
             79 deg view by more than half), degrees.
+        look_before_moving: Before a forward move in Search into floor the map has never
+            observed, tilt the camera to ``scan_tilt_deg`` first (the move waits a frame). A
+            level camera sees the floor only from about 2 m and a 0.3 m box from about 1.5 m
+            (1.25 m high, 63 deg vertical field), so a full turn in place leaves a blind disc
+            around the robot where floor clutter hides; tilted down it sees from about 0.4 m.
         explore_frontiers: Explore toward frontiers of the agent's map (see
             :mod:`optisight.agent.handlers.explore`); the heading legs remain the fallback.
             Off by default: it changes the paper24 records of the five episodes that explore
@@ -119,7 +124,10 @@ class AgentConfig:
         rescan_every_steps: Navigate returns to Scan after this many control steps (paper: 15).
         push_on_m: With the waypoints exhausted but not yet past, drive on to this far beyond
             the goal, metres.
-        max_blocked_rescans: Re-scans for an obstacle on the path before Recover.
+        max_blocked_rescans: Re-scans for an obstacle on the path before Recover ...
+        block_progress_m: ... counted until the robot drives on this far from where the last
+            one stopped it (twice the back-off: backing off and driving up again to the same
+            spot is no progress), metres.
         max_door_blocks: Times the guard may stop the robot at the target's threshold (within
             the approach distance plus a robot diameter of its centre) before the doorway is
             taken for one the robot cannot pass (a closed leaf or pane, a gap the map draws
@@ -163,6 +171,10 @@ class AgentConfig:
         bump_pane_half_m: ... marked as a flat pane across the heading, this far to each side
             of the contact point (half the narrowest door of the homes, so a pane in a doorway
             closes it), and kept on the map (depth keeps seeing through it), metres.
+        bump_join_m: Unseen contacts closer than this to one another (single linkage) are
+            taken for one flat pane, about the largest single glass panel of a home, metres:
+            the pane is the line through them (when they lie at least a robot radius apart,
+            enough to fix its direction), extended ``bump_pane_half_m`` beyond the outer ones.
         threshold_bumps: Collisions in the target's opening (clear of its jambs) after which
             the doorway counts as closed (a mirror, glass in a frame): a dead end.
         margin_shrink: After an invalid path the safety margin is scaled by this ...
@@ -221,6 +233,7 @@ class AgentConfig:
     explore_visit_penalty_m: float = 0.5
     explore_stop_short_m: float = 0.6
     explore_sweep_deg: float = 30.0
+    look_before_moving: bool = True
     explore_frontiers: bool = False
     frontier_size_cap_m: float = 2.0
     frontier_min_distance_m: float = 0.5
@@ -246,6 +259,7 @@ class AgentConfig:
     rescan_every_steps: int = 15
     push_on_m: float = 0.3
     max_blocked_rescans: int = 2
+    block_progress_m: float = 0.5
     max_door_blocks: int = 3
     path_check_before_m: float = 0.45
     path_check_skip_m: float = 0.5
@@ -268,6 +282,7 @@ class AgentConfig:
     collision_mark_offset_m: float = 0.05
     bump_seen_radius_m: float = 0.15
     bump_pane_half_m: float = 0.35
+    bump_join_m: float = 2.0
     threshold_bumps: int = 2
     margin_shrink: float = 0.6
     min_margin_scale: float = 0.1

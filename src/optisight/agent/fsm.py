@@ -26,6 +26,8 @@ injected; the agent never reads ground truth. Every constant is a field of
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
 from typing import Any
 
 from optisight.agent.base import Decision, EventSink, State
@@ -38,7 +40,7 @@ from optisight.mapping import Localizer, ObstacleMap
 from optisight.perception.base import Grounder
 from optisight.planning import WaypointFollower
 from optisight.reasoning.base import Reasoner
-from optisight.types import Observation, StepResult
+from optisight.types import Action, ActionKind, Observation, StepResult
 
 
 class OptiSightAgent:
@@ -113,10 +115,29 @@ class OptiSightAgent:
         if b.pending:
             action, reason = b.pending.popleft()
             if not core.forward_blocked(observation, action):
-                return core.act(b.state, b.state, action, reason)
+                return self._look_first(observation, core.act(b.state, b.state, action, reason))
             core.emit({"type": "guard", "step": observation.step, "state": b.state.value})
             b.pending.clear()  # a queued leg runs into something the map shows: decide anew
-        return HANDLERS[b.state](core, observation)
+        return self._look_first(observation, HANDLERS[b.state](core, observation))
+
+    def _look_first(self, observation: Observation, decision: Decision) -> Decision:
+        """A Search move into floor the map never observed, with the camera above the scan
+        tilt, waits while the camera tilts down to see it (see ``look_before_moving``)."""
+        core, cfg = self.core, self.core.config
+        action = decision.action
+        if (
+            not cfg.look_before_moving
+            or action is None
+            or action.kind is not ActionKind.MOVE_FORWARD
+            or decision.next_state is not State.SEARCH
+            or observation.camera_tilt_rad <= math.radians(cfg.scan_tilt_deg) + 1e-6
+            or not core.unseen_ahead(observation, action.amount)
+        ):
+            return decision
+        core.belief.pending.appendleft((action, decision.reason))
+        look = Action.tilt(cfg.scan_tilt_deg)
+        why = f"{decision.reason}; the floor ahead is unseen: look down first"
+        return replace(decision, action=look, reason=why)
 
     def integrate(self, observation: Observation) -> Observation:
         """Register the frame against the map (correcting the odometry), enter it into the map

@@ -90,7 +90,7 @@ def test_the_room_side_of_the_line_is_never_enclosed():
     assert not region_beyond(m, np.array([-0.5, 0.0]), DOOR_XY, NORMAL).enclosed
 
 
-@pytest.mark.parametrize("seed", [7])  # a seed whose agent looks into the closet first
+@pytest.mark.parametrize("seed", [19])  # a seed whose agent looks into the closet first
 def test_the_agent_recognises_the_closet_and_does_not_stop_in_it(tmp_path, seed):
     sc = get_scenario("house-smoke-single-obstacle-v1")
     cfg = RunConfig(sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"))

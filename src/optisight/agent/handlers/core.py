@@ -18,6 +18,7 @@ from optisight.agent.belief import Belief, came_through, signed_distance_past
 from optisight.agent.config import AgentConfig
 from optisight.errors import OptiSightError
 from optisight.mapping import ObstacleMap
+from optisight.mapping.layers import grow_square
 from optisight.perception.base import Grounder
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.fusion import FusionConfig
@@ -236,6 +237,20 @@ class AgentCore:
         if bad.size == 0:
             return float(amount_m)
         return float(dist[bad[0] - 1]) if bad[0] > 0 else 0.0
+
+    def unseen_ahead(self, obs: Observation, amount_m: float) -> bool:
+        """Whether any floor cell the footprint would sweep moving ``amount_m`` straight ahead
+        (from its front edge on, a footprint wide) was never observed by the map, nor a cell
+        next to it (the depth stride leaves single cells unobserved among seen floor)."""
+        m, radius = self.map, self.config.map.robot_radius_m
+        seen = grow_square(~m.unknown, 1)
+        step = m.resolution_m / 2
+        ahead = np.arange(radius, radius + amount_m + 1e-9, step)
+        side = np.arange(-radius, radius + 1e-9, step)
+        c, s = float(np.cos(obs.pose.yaw_rad)), float(np.sin(obs.pose.yaw_rad))
+        a, lat = (g.ravel() for g in np.meshgrid(ahead, side))
+        pts = obs.pose.xy + np.stack([a * c - lat * s, a * s + lat * c], axis=1)
+        return not bool(np.all(m.sample(seen, pts, outside=False)))
 
     def believes_past(self, door: DoorTarget, obs: Observation) -> bool:
         """Past ``door``'s threshold by the margin, plus a buffer for localization error, having

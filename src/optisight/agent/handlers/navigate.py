@@ -36,11 +36,8 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
         goal = door.goal_xy + cfg.push_on_m * door.normal_xy
         core.follower = core.new_follower(np.asarray([goal]), obs)
     if not path_still_clear(core, obs):
-        b.blocked_rescans += 1
-        if b.blocked_rescans > cfg.max_blocked_rescans:
-            b.blocked_rescans = 0
-            reason = "invalid path: blocked after replanning"
-            return enter_recover(core, N, reason, obs, None)
+        if _count_block(core, obs):
+            return enter_recover(core, N, "invalid path: blocked after replanning", obs, None)
         return core.goto(N, State.SCAN, "new obstacle on the path: replan")
     follower = core.follower
     action = core.controller.command(obs.pose, follower.current)
@@ -56,9 +53,31 @@ def handle_navigate(core: AgentCore, obs: Observation) -> Decision:
         action = Action.forward(safe)
     b.steps_since_scan += 1
     if action.kind is ActionKind.MOVE_FORWARD:
-        b.blocked_rescans = 0
+        note_progress(core, obs)
     reason = f"steer to waypoint {follower.index + 1}/{follower.total}"
     return core.act(N, N, action, reason)
+
+
+def _count_block(core: AgentCore, obs: Observation) -> bool:
+    """Count a re-scan for an obstacle on the path; True (and the count restarts) once there
+    were more than ``max_blocked_rescans`` without progress (see ``block_progress_m``)."""
+    b = core.belief
+    b.blocked_rescans += 1
+    b.blocked_xy = obs.pose.xy.copy()
+    if b.blocked_rescans <= core.config.max_blocked_rescans:
+        return False
+    b.blocked_rescans, b.blocked_xy = 0, None
+    return True
+
+
+def note_progress(core: AgentCore, obs: Observation) -> None:
+    """A forward move from ``obs``: the block count restarts once the robot is farther than
+    ``block_progress_m`` from where the guard last stopped it."""
+    b = core.belief
+    if b.blocked_xy is not None and distance_m(obs.pose.xy, b.blocked_xy) > (
+        core.config.block_progress_m
+    ):
+        b.blocked_rescans, b.blocked_xy = 0, None
 
 
 def blocked_ahead(core: AgentCore, obs: Observation, door: DoorTarget) -> Decision:
@@ -76,9 +95,7 @@ def blocked_ahead(core: AgentCore, obs: Observation, door: DoorTarget) -> Decisi
     if _count_door_block(core, obs, door) > cfg.max_door_blocks:
         reason = f"the robot's map leaves no way through it ({cfg.max_door_blocks} stops there)"
         return drop_dead_end(core, N, obs, door, reason)
-    b.blocked_rescans += 1
-    if b.blocked_rescans > cfg.max_blocked_rescans:
-        b.blocked_rescans = 0
+    if _count_block(core, obs):
         reason = "invalid path: a mapped obstacle ahead after replanning"
         return enter_recover(core, N, reason, obs, None)
     back = core.safe_forward_m(obs, cfg.recover_backoff_m, backward=True)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.cluster.hierarchy import fcluster, linkage
 
 from optisight.agent.base import Decision, State
 from optisight.agent.belief import distance_m, route_signature
@@ -49,9 +50,9 @@ def _mark_collision(core: AgentCore, obs: Observation, last: StepResult) -> None
     """Mark the blocked spot just beyond the robot (ahead, or behind after a backward move).
 
     When the map holds no obstacle near the contact point, the robot hit something depth does
-    not see (glass): a pane across the heading is marked and kept (:attr:`Belief.bumps`). A
-    pane in the target's doorway, or ``threshold_bumps`` collisions there (a mirror, a pane
-    in a frame), make that doorway a dead end.
+    not see (glass): a pane is marked and kept (see :func:`_mark_pane`). A pane in the
+    target's doorway, or ``threshold_bumps`` collisions there (a mirror, a pane in a frame),
+    make that doorway a dead end.
     """
     b, cfg = core.belief, core.config
     heading = np.array([math.cos(obs.pose.yaw_rad), math.sin(obs.pose.yaw_rad)])
@@ -61,11 +62,7 @@ def _mark_collision(core: AgentCore, obs: Observation, last: StepResult) -> None
     seen = core.map.sample(core.map.occupied, _disk_points(contact, cfg.bump_seen_radius_m))
     unseen = not bool(np.any(seen))
     if unseen:
-        across = np.array([-heading[1], heading[0]]) * cfg.bump_pane_half_m
-        pane = (contact - across, contact + across)
-        b.bumps.append(pane)
-        mark_bumps(core, [pane])
-        core.emit({"type": "unseen_obstacle", "step": obs.step, "contact_xy": contact.tolist()})
+        _mark_pane(core, contact, sign * heading, obs.step)
     else:
         core.map.mark_obstacle(contact, cfg.collision_mark_radius_m)
     door = b.door
@@ -80,6 +77,31 @@ def _mark_collision(core: AgentCore, obs: Observation, last: StepResult) -> None
         b.door = None
 
 
+def _mark_pane(core: AgentCore, contact: np.ndarray, heading: np.ndarray, step: int) -> None:
+    """Keep a pane at an unseen contact (:func:`bump_panes`). A pane in the opening of a
+    doorway the agent localized before fills its frame, as a glass door does: the whole
+    threshold is marked, and the doorway is remembered as a dead end (the target's own
+    doorway is handled by the caller)."""
+    b, cfg = core.belief, core.config
+    b.bump_contacts.append((contact, heading))
+    dead = cfg.dead_end_radius_m
+    for door in b.candidates:
+        if not _in_doorway(core, door, contact):
+            continue
+        across = np.array([-door.normal_xy[1], door.normal_xy[0]]) * door.width_m / 2
+        b.frame_panes.append((door.center_xy - across, door.center_xy + across))
+        is_target = b.door is not None and distance_m(b.door.center_xy, door.center_xy) < dead
+        if not is_target and b.dead_end_near(door.center_xy, dead) is None:
+            reason = "closed by a pane depth does not see (glass) in its frame"
+            remember_dead_end(core, door, reason, step)
+    panes = bump_panes(
+        b.bump_contacts, cfg.bump_pane_half_m, cfg.bump_join_m, cfg.map.robot_radius_m
+    )
+    b.bumps = panes + b.frame_panes
+    mark_bumps(core, b.bumps)
+    core.emit({"type": "unseen_obstacle", "step": step, "contact_xy": contact.tolist()})
+
+
 def _in_doorway(core: AgentCore, door: DoorTarget, contact_xy: np.ndarray) -> bool:
     """Whether a contact point lies in ``door``'s opening (near its threshold, clear of its
     jambs by the robot radius)."""
@@ -88,6 +110,37 @@ def _in_doorway(core: AgentCore, door: DoorTarget, contact_xy: np.ndarray) -> bo
     along = abs(float(np.dot(offset, door.normal_xy)))
     lateral = abs(float(door.normal_xy[0] * offset[1] - door.normal_xy[1] * offset[0]))
     return along < cfg.approach_m and lateral < door.width_m / 2 - cfg.map.robot_radius_m
+
+
+def bump_panes(
+    contacts: list[tuple[np.ndarray, np.ndarray]], half_m: float, join_m: float, min_spread_m: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The flat panes that unseen contacts ``(contact_xy, heading_xy)`` imply.
+
+    Contacts closer than ``join_m`` to one another (single linkage) lie on one pane: where they
+    spread at least ``min_spread_m``, the pane is their principal line, ``half_m`` beyond the
+    outer ones; otherwise each contact gets a pane across its heading, ``half_m`` to each side.
+    """
+    pts = np.array([c for c, _ in contacts], dtype=float).reshape(-1, 2)
+    label = np.zeros(len(pts), dtype=int)
+    if len(pts) >= 2:
+        label = fcluster(linkage(pts, method="single"), join_m, criterion="distance")
+    panes: list[tuple[np.ndarray, np.ndarray]] = []
+    for lab in np.unique(label):
+        idx = np.flatnonzero(label == lab)
+        group = pts[idx]
+        centre = group.mean(axis=0)
+        spread = group[:, None, :] - group[None, :, :]
+        if len(idx) >= 2 and float(np.linalg.norm(spread, axis=2).max()) >= min_spread_m:
+            axis = np.linalg.svd(group - centre)[2][0]
+            t = (group - centre) @ axis
+            panes.append((centre + (t.min() - half_m) * axis, centre + (t.max() + half_m) * axis))
+            continue
+        for i in idx:
+            heading = contacts[i][1]
+            across = np.array([-heading[1], heading[0]]) * half_m
+            panes.append((pts[i] - across, pts[i] + across))
+    return panes
 
 
 def mark_bumps(core: AgentCore, panes: list[tuple[np.ndarray, np.ndarray]]) -> None:

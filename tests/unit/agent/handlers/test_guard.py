@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from optisight.agent.base import State
-from optisight.agent.handlers.navigate import blocked_ahead
+from optisight.agent.handlers.navigate import blocked_ahead, note_progress
 from optisight.types import Action, Pose
 
 SINGLE = "smoke-single-obstacle-v1"  # 4 x 4 m, exit at (2.0, 4.0) north, box at (2.0, 2.0)
@@ -78,3 +78,21 @@ def test_a_doorway_the_guard_keeps_stopping_at_becomes_a_dead_end(world, kit) ->
     assert [e["reason"] for e in events if e["type"] == "dead_end"] == [
         f"the robot's map leaves no way through it ({limit} stops there)"
     ]
+
+
+def test_stops_at_the_same_spot_without_progress_enter_recover(world, kit) -> None:
+    obs, core, _ = _core(world, kit, WEST)
+    b = core.belief
+    b.door = world.door(SINGLE, Pose(2.0, 0.8, math.pi / 2))  # the exit, far from here
+    ahead = world.observe(SINGLE, Pose(0.4, 1.0, math.pi))  # 0.6 m on: progress
+    for _ in range(core.config.max_blocked_rescans):
+        d = blocked_ahead(core, obs, b.door)
+        assert d.next_state is State.SCAN and "right ahead" in d.reason
+        note_progress(core, obs)  # backed off, then drove up to the same spot again
+    assert b.blocked_rescans == core.config.max_blocked_rescans
+    d = blocked_ahead(core, obs, b.door)
+    assert d.next_state is State.RECOVER and "invalid path" in d.reason
+    assert b.blocked_rescans == 0 and b.blocked_xy is None
+    blocked_ahead(core, obs, b.door)
+    note_progress(core, ahead)
+    assert b.blocked_rescans == 0 and b.blocked_xy is None

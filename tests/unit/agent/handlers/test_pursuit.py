@@ -11,7 +11,7 @@ import pytest
 
 from optisight.agent.base import State
 from optisight.agent.belief import DeadEnd
-from optisight.agent.handlers.recover import enter_recover
+from optisight.agent.handlers.recover import bump_panes, enter_recover
 from optisight.agent.handlers.scan import plan_shrinking
 from optisight.errors import PlanningError
 from optisight.perception.base import make_grounder
@@ -101,6 +101,37 @@ def test_a_bump_where_depth_saw_free_space_closes_the_doorway(world, kit) -> Non
     later = sim.step(Action.tilt(-10.0)).observation  # depth sees through the pane again
     rig.agent.integrate(later)
     assert rig.agent.map.sample(rig.agent.map.occupied, mid)
+
+
+def test_a_pane_in_the_frame_of_a_known_doorway_closes_all_of_it(world, kit) -> None:
+    obs = world.observe(SINGLE, AT_THRESHOLD)
+    core, _ = kit.core(obs)
+    exit_door = world.door(SINGLE, FACING_EXIT)
+    core.belief.candidates = [exit_door]  # localized before; the robot pursues nothing now
+    enter_recover(core, State.NAVIGATE, "collision", obs, kit.collided(obs))
+    (dead,) = core.belief.dead_ends
+    assert dead.door is exit_door and "in its frame" in dead.reason
+    across = np.array([-exit_door.normal_xy[1], exit_door.normal_xy[0]])
+    ends = [exit_door.center_xy + s * (exit_door.width_m / 2 - 0.05) * across for s in (-1, 1)]
+    assert all(core.map.sample(core.map.occupied, xy) for xy in ends)  # jamb to jamb
+
+
+def test_unseen_contacts_close_together_are_one_pane_along_their_line() -> None:
+    east = np.array([1.0, 0.0])
+    along = np.array([math.cos(0.5), math.sin(0.5)])  # a pane at 29 deg to the heading's normal
+    first, second = np.array([1.0, 1.0]), np.array([1.0, 1.0]) + 0.8 * along
+    (single,) = bump_panes([(first, east)], 0.35, 2.0, 0.18)
+    up = np.array([0.0, 0.35])
+    assert np.allclose(single[0], first - up) and np.allclose(single[1], first + up)
+    (joined,) = bump_panes([(first, east), (second, east)], 0.35, 2.0, 0.18)
+    a, c = joined
+    assert abs(abs(float(np.dot(c - a, along))) - 1.5) < 1e-9  # 0.8 m between, 0.35 m beyond
+    d = c - a
+    assert abs(float(d[0] * along[1] - d[1] * along[0])) < 1e-9  # along the line through both
+    apart = bump_panes([(first, east), (first + np.array([0.0, 2.5]), east)], 0.35, 2.0, 0.18)
+    assert len(apart) == 2  # too far apart for one pane: each across its heading
+    close = bump_panes([(first, east), (first + np.array([0.0, 0.1]), east)], 0.35, 2.0, 0.18)
+    assert len(close) == 2  # too close to fix a direction
 
 
 def test_repeated_bumps_in_a_seen_opening_close_it(world, kit) -> None:

@@ -37,7 +37,8 @@ SEARCH_REPLIES = [
     ("left", (False, NextAction.TURN_LEFT), Action.turn(30), State.SEARCH, "scripted reply"),
     ("right", (False, NextAction.TURN_RIGHT), Action.turn(-30), State.SEARCH, "scripted reply"),
     ("back", (False, NextAction.TURN_BACK), Action.turn(20), State.SEARCH, "turning back"),
-    ("ahead", (False, NextAction.GO_AHEAD), Action.forward(0.25), State.SEARCH, "scripted"),
+    # the floor ahead was never seen: the move waits for a look down (see below)
+    ("ahead", (False, NextAction.GO_AHEAD), Action.tilt(-40.0), State.SEARCH, "scripted"),
 ]
 
 
@@ -59,7 +60,32 @@ def test_search_asks_the_reasoner_and_follows_its_reply(
     assert ctx.image_size == (kit.WIDTH, kit.HEIGHT)
     assert [e["state"] for e in rig.of_type("reasoner_request")] == ["search"]
     assert rig.of_type("reasoner_reply")[0]["next_action"] == answer[1].value
-    assert len(rig.agent.belief.pending) == (8 if case == "back" else 0)
+    assert len(rig.agent.belief.pending) == {"back": 8, "ahead": 1}.get(case, 0)
+
+
+def test_search_looks_down_before_moving_onto_floor_it_never_saw(world, kit) -> None:
+    sim = world.sim(TURN, TURN_FACING_WALL)  # a level camera sees the floor from about 2 m
+    obs = sim.observe()
+    rig = kit.rig(obs, reasoner=kit.Reasoner([kit.reply(False, NextAction.GO_AHEAD)]))
+    d = rig.agent.act(obs, None)
+    assert d.action == Action.tilt(-40.0) and "unseen: look down first" in d.reason
+    assert [a for a, _ in rig.agent.belief.pending] == [Action.forward(0.25)]
+    last = sim.step(d.action)
+    d = rig.agent.act(last.observation, last)
+    assert d.action == Action.forward(0.25) and not rig.agent.belief.pending
+
+
+@pytest.mark.parametrize("seen_first", [True, False])
+def test_search_moves_at_once_onto_floor_it_saw_or_when_told_not_to_look(
+    world, kit, seen_first
+) -> None:
+    back = world.observe(TURN, Pose(1.5, 0.9, NORTH), tilt_deg=-40.0)  # sees 0.4 m on from here
+    obs = world.observe(TURN, TURN_FACING_WALL)
+    reasoner = kit.Reasoner([kit.reply(False, NextAction.GO_AHEAD)])
+    rig = kit.rig(obs, reasoner=reasoner, look_before_moving=seen_first)
+    if seen_first:
+        rig.agent.integrate(back)
+    assert rig.agent.act(obs, None).action == Action.forward(0.25)
 
 
 def test_search_go_ahead_toward_a_near_wall_sweeps_instead(world, kit) -> None:
