@@ -89,7 +89,8 @@ def _mark_pane(core: AgentCore, contact: np.ndarray, heading: np.ndarray, step: 
         if not _in_doorway(core, door, contact):
             continue
         across = np.array([-door.normal_xy[1], door.normal_xy[0]]) * door.width_m / 2
-        b.frame_panes.append((door.center_xy - across, door.center_xy + across))
+        if not any(distance_m((a + c) / 2, door.center_xy) < dead for a, c in b.frame_panes):
+            b.frame_panes.append((door.center_xy - across, door.center_xy + across))
         is_target = b.door is not None and distance_m(b.door.center_xy, door.center_xy) < dead
         if not is_target and b.dead_end_near(door.center_xy, dead) is None:
             reason = "closed by a pane depth does not see (glass) in its frame"
