@@ -14,7 +14,7 @@ from optisight.reports.failures import diagnose, failure_table, regions
 from optisight.scenarios.suites import get_scenario
 from optisight.sim.oracle import Oracle
 
-SID = "house-smoke-semantic-disambiguation-v1"
+SID = "house-smoke-semantic-disambiguation-v2"
 
 
 def _dead_end_point(scenario, seed: int) -> np.ndarray:

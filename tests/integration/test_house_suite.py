@@ -14,7 +14,9 @@ from PIL import Image
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from optisight.cli.main import main
-from optisight.scenarios.homes.suite import HOUSE24_RECIPES, HOUSE_SMOKE_RECIPES
+from optisight.scenarios.file_format import HomeScene
+from optisight.scenarios.homes.recipe import HomeRecipe
+from optisight.scenarios.homes.suite import HOUSE24_RECIPES
 from optisight.scenarios.homes.validate import check_home
 from optisight.scenarios.scenario import SCENARIO_ID_RE, Category
 from optisight.scenarios.suites import get_suite
@@ -23,7 +25,14 @@ from optisight.sim.oracle import Oracle
 from optisight.types import SemanticClass
 
 HOUSE24 = get_suite("house24")
-RECIPE = {f"house-{r.name}-v1": r for r in HOUSE24_RECIPES + HOUSE_SMOKE_RECIPES}
+
+
+def _recipe(scenario) -> HomeRecipe:
+    assert isinstance(scenario.scene_source, HomeScene)
+    return scenario.scene_source.recipe
+
+
+RECIPE = {s.id: _recipe(s) for s in HOUSE24 + get_suite("house-smoke")}
 
 
 def test_validator_thresholds_are_the_robot_and_camera_of_the_simulator() -> None:

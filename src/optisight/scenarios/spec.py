@@ -387,7 +387,19 @@ class SceneSpec(_Spec):
     def exit_threshold(self) -> tuple[np.ndarray, np.ndarray, float]:
         """The exit's threshold: centre on the floor ``(2,)``, outward unit normal ``(2,)``
         (pointing out of the start room) and clear width in metres."""
-        wall, opening = self.exit
+        return self._threshold(*self.exit)
+
+    def opening_threshold(self, name: str) -> tuple[np.ndarray, np.ndarray, float]:
+        """Like :meth:`exit_threshold`, for the opening called ``name``."""
+        for wall in self.walls:
+            for opening in wall.openings:
+                if opening.name == name:
+                    return self._threshold(wall, opening)
+        raise SceneSpecError(f"no opening named {name!r} in scene {self.name!r}")
+
+    def _threshold(
+        self, wall: WallSpec, opening: OpeningSpec
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         centre = wall.point_at(opening.center_m)
         normal = wall.left_normal
         probe = centre + normal * (wall.thickness_m / 2 + 0.05)

@@ -141,19 +141,22 @@ def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp
 
 
 def test_random_doorway_claims_past_the_first_threshold_it_drives_through(tmp_path):
-    sc = get_scenario("house-smoke-semantic-disambiguation-v1")  # seed 5 draws a dead end
+    sc = get_scenario("house-smoke-semantic-disambiguation-v2")  # seed 11 draws dead ends
     cfg = RunConfig(
         sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"),
         agent="random-doorway",
         agent_config=AgentConfig(max_actions=200),
     )
-    rec = run_episode(sc, 5, cfg, tmp_path)
+    rec = run_episode(sc, 11, cfg, tmp_path)
     events = read_trace(tmp_path / "trace.jsonl")
-    (door,) = [e for e in events if e["type"] == "door_target" and "choice" in e]
-    centre, _, width_m = sc.scene(5).exit_threshold()
-    assert math.dist(door["center_xy"], centre) > width_m  # not the way out
-    assert not [e for e in events if e["type"] in ("dead_end_check", "dead_end")]
+    doors = [e for e in events if e["type"] == "door_target" and "choice" in e]
+    centre, _, width_m = sc.scene(11).exit_threshold()
+    assert all(math.dist(d["center_xy"], centre) > width_m for d in doors)  # never the way out
+    assert not [e for e in events if e["type"] == "dead_end_check"]  # no look beyond
+    # the first pick is given up only because the robot cannot get through it
+    assert all("no way through" in e["reason"] for e in events if e["type"] == "dead_end")
     assert rec.metrics is not None and rec.metrics.claimed_success
+    assert rec.metrics.outcome == "false_claim"
 
 
 def test_oracle_path_follows_the_true_pose_under_realistic_sensing(tmp_path):
@@ -164,7 +167,7 @@ def test_oracle_path_follows_the_true_pose_under_realistic_sensing(tmp_path):
     sim = replace(EVAL_SIM_CONFIG, sensors="realistic")
     cfg = RunConfig(agent="oracle-path", sim_config=sim)
     assert cfg.resolved().sim_config.render_segmentation  # the true pose comes with the truth
-    rec = run_episode(get_scenario("house-smoke-semantic-disambiguation-v1"), 0, cfg, tmp_path)
+    rec = run_episode(get_scenario("house-smoke-semantic-disambiguation-v2"), 0, cfg, tmp_path)
     m = rec.metrics
     assert rec.error is None and m is not None
     assert m.success and m.outcome == "success"  # odometry drift does not mislead it

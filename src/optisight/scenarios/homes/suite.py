@@ -99,6 +99,9 @@ HOUSE24_RECIPES: tuple[HomeRecipe, ...] = (
         description="A kitchen; two obstacles leave a 0.8-1.0 m passage on the line.",
     ),
     # ---- semantic disambiguation: several open doorways, only one the way out ----
+    # Each has two or more open dead ends the robot can drive into, so picking one of the open
+    # doorways at random finds the way out at most one time in three (glass and closed doors
+    # reject themselves by contact or depth and only add retries).
     _R(
         name="semantic-disambiguation-01",
         category="semantic-disambiguation",
@@ -114,34 +117,34 @@ HOUSE24_RECIPES: tuple[HomeRecipe, ...] = (
         name="semantic-disambiguation-02",
         category="semantic-disambiguation",
         room_type="office",
-        doorways=(3, 4),
+        doorways=(4, 4),
         required_dead_ends=("closet", "closed_door"),
-        min_open_dead_ends=1,
+        min_open_dead_ends=2,
         door_paintings=(1, 1),
         objects=(5, 9),
-        description="An office: an open closet, a closed door and a painting of a door.",
+        description="An office: two open closets, a closed door and a painting of a door.",
     ),
     _R(
         name="semantic-disambiguation-03",
         category="semantic-disambiguation",
         room_type="living_room",
-        doorways=(3, 4),
+        doorways=(4, 4),
         required_dead_ends=("closet", "balcony"),
-        min_open_dead_ends=1,
+        min_open_dead_ends=2,
         objects=(6, 11),
         room_width_m=(5.0, 6.5),
-        description="A living room: an open closet and a glass balcony door besides the way out.",
+        description="A living room: two open closets and a glass balcony door beside the way out.",
     ),
     _R(
         name="semantic-disambiguation-04",
         category="semantic-disambiguation",
         room_type="kitchen",
-        doorways=(3, 3),
+        doorways=(4, 4),
         required_dead_ends=("closet", "closed_door"),
-        min_open_dead_ends=1,
+        min_open_dead_ends=2,
         door_paintings=(0, 1),
         objects=(6, 10),
-        description="A kitchen: an open pantry closet, a closed door and the way out.",
+        description="A kitchen: an open pantry, a second open closet and a closed door.",
     ),
     # ---- partial observability: the way out is not visible from the start ----
     _R(
@@ -331,17 +334,34 @@ def home_scenario(recipe: HomeRecipe, scenario_id: str, step_budget: int = 600) 
     )
 
 
+RECIPE_VERSIONS = {
+    "semantic-disambiguation-02": 2,
+    "semantic-disambiguation-03": 2,
+    "semantic-disambiguation-04": 2,
+    "smoke-semantic-disambiguation": 2,
+}
+"""Recipes whose instances changed since their first form, with the version their scenario id
+ends in (``-vN``; 1 when absent). Version 2 of the three house24 recipes has two open dead ends
+instead of one: with one, a random choice between the way out and the dead end succeeds half the
+time, the bound itself. In version 2 of all four, an open dead end counts only if the robot can
+drive :data:`~optisight.scenarios.homes.validate.CLAIM_MARGIN_M` into it."""
+
+
+def _scenario_id(recipe: HomeRecipe) -> str:
+    return f"house-{recipe.name}-v{RECIPE_VERSIONS.get(recipe.name, 1)}"
+
+
 def house24() -> list[Scenario]:
     """The 24 home scenarios, 4 per category."""
     return [
-        home_scenario(r, f"house-{r.name}-v1", 800 if r.viewpoint == "far" else 600)
+        home_scenario(r, _scenario_id(r), 800 if r.viewpoint == "far" else 600)
         for r in HOUSE24_RECIPES
     ]
 
 
 def house_smoke() -> list[Scenario]:
     """Six small home scenarios, one per category."""
-    return [home_scenario(r, f"house-{r.name}-v1", 400) for r in HOUSE_SMOKE_RECIPES]
+    return [home_scenario(r, _scenario_id(r), 400) for r in HOUSE_SMOKE_RECIPES]
 
 
 HOUSE_SUITES = {"house24": house24, "house-smoke": house_smoke}

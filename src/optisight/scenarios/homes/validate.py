@@ -39,6 +39,10 @@ GRAZING_MAX_DEG = 20.0
 """The sight line to the way out makes at most this angle with its wall."""
 FAR_MIN_M = 7.0
 """Geodesic distance to the way out of a far start."""
+CLAIM_MARGIN_M = 0.5
+"""How far past a threshold success is scored (``ExitMarginSuccess.margin_m``, a scenario's
+default; a test keeps them equal); an open dead end counts only if the robot can get this far
+into it."""
 
 
 def start_room_openings(spec: SceneSpec) -> list[tuple[str, str]]:
@@ -138,13 +142,12 @@ def category_problem(
         why = _obstacle_problem(spec, recipe.obstacles, xy, exit_pts.mean(axis=0))
         if why:
             return why
-    passable = [
-        n
-        for n, k in start_room_openings(spec)
-        if k == "doorway" and n != exit_name and not _glazed(spec, n)
-    ]
+    passable = open_dead_ends(spec, space)
     if len(passable) < recipe.min_open_dead_ends:
-        return f"{len(passable)} open dead ends, recipe wants {recipe.min_open_dead_ends}"
+        return (
+            f"{len(passable)} open dead ends the robot can drive into, recipe wants "
+            f"{recipe.min_open_dead_ends}"
+        )
     if recipe.category == "semantic-disambiguation":
         seen = [
             n
@@ -187,6 +190,26 @@ def category_problem(
         if len(mids) == 0 or not visible(spec, xy, yaw, HFOV_DEG, mids, shapes).any():
             return "no glass pane in view at the start"
     return ""
+
+
+def open_dead_ends(spec: SceneSpec, space: FreeSpace) -> list[str]:
+    """Dead-end doorways of the start room that are open (no door, no glass) and deep enough
+    for the robot centre to get :data:`CLAIM_MARGIN_M` past their threshold, reached through
+    that doorway alone: a doorway an agent could drive into and wrongly take for the way out."""
+    assert spec.start is not None
+    xy = np.asarray(spec.start.position, dtype=float)
+    exit_name = spec.exit[1].name
+    openings = [n for n, _ in start_room_openings(spec)]
+    out: list[str] = []
+    for name, kind in start_room_openings(spec):
+        if kind != "doorway" or name == exit_name or _glazed(spec, name):
+            continue
+        centre, normal, _ = spec.opening_threshold(name)
+        beyond = ((space.centres - centre) @ normal >= CLAIM_MARGIN_M).reshape(space.shape)
+        alone = space.component(xy, sealed=tuple(n for n in openings if n != name))
+        if np.any(alone & beyond):
+            out.append(name)
+    return out
 
 
 def _glazed(spec: SceneSpec, opening: str) -> bool:

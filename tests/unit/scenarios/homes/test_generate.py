@@ -10,14 +10,18 @@ import pytest
 
 from optisight.errors import SceneSpecError
 from optisight.scenarios.homes import generate_home
+from optisight.scenarios.homes.reach import FreeSpace
 from optisight.scenarios.homes.suite import HOUSE24_RECIPES, home_scenario
 from optisight.scenarios.homes.validate import (
+    CLAIM_MARGIN_M,
+    ROBOT_RADIUS_M,
     check_home,
+    open_dead_ends,
     start_room_objects,
     start_room_openings,
 )
 from optisight.scenarios.scenario import episode_rng
-from optisight.scenarios.spec import StartSpec, scene_from_dict
+from optisight.scenarios.spec import ObjectSpec, StartSpec, scene_from_dict
 
 RECIPES = {r.name: r for r in HOUSE24_RECIPES}
 
@@ -101,6 +105,32 @@ def test_validator_rejects_broken_instances() -> None:
     assert problems and ("obstacles block" in problems[0] or "objects" in problems[0])
     in_wall = blocked.model_copy(update={"start": StartSpec(position=(0.0, 0.0))})
     assert check_home(in_wall, RECIPES["single-obstacle-01"])[0] == "start too close to an obstacle"
+
+
+def test_an_open_dead_end_counts_only_if_the_robot_can_drive_into_it() -> None:
+    name = "semantic-disambiguation-02"
+    home = _home(name, 0)
+    assert check_home(home, RECIPES[name]) == []
+    assert home_scenario(RECIPES[name], "house-x-v1").success_margin_m == CLAIM_MARGIN_M
+    space = FreeSpace(home, ROBOT_RADIUS_M)
+    dead_ends = open_dead_ends(home, space)
+    assert len(dead_ends) == 2 and home.exit[1].name not in dead_ends
+    # a box a robot radius past the threshold, as wide as the doorway: the robot cannot get
+    # CLAIM_MARGIN_M into that dead end any more, though the doorway stays open
+    centre, normal, width = home.opening_threshold(dead_ends[0])
+    box = ObjectSpec(
+        name="box_in_the_doorway",
+        kind="box",
+        label="box",
+        position=tuple(centre + normal * (ROBOT_RADIUS_M + 0.15)),
+        yaw_deg=math.degrees(math.atan2(normal[1], normal[0])),
+        size=(0.2, width + 0.4, 0.5),
+    )
+    blocked = home.model_copy(update={"objects": [*home.objects, box]})
+    assert open_dead_ends(blocked, FreeSpace(blocked, ROBOT_RADIUS_M)) == dead_ends[1:]
+    assert check_home(blocked, RECIPES[name]) == [
+        "1 open dead ends the robot can drive into, recipe wants 2"
+    ]
 
 
 def test_a_start_in_a_doorway_is_rejected() -> None:
