@@ -63,6 +63,13 @@ class ObstacleMapConfig:
             5 x 5 neighbourhood within ``flying_pixel_jump_rel`` of its depth is ignored too (a
             mixed pixel beside the invalid shadow band has no nearer and farther neighbour to
             be caught by); 0 turns this test off. Any surface seen two pixels wide keeps 8.
+        flying_pixel_surface_rel: A pixel beside a depth edge that lies more than this fraction
+            of its depth off the surface on its other side (extrapolated from the two pixels
+            there) is a mix weighted towards that surface and is ignored too; 0 turns this test
+            off. On the realistic camera the extrapolation spreads by 1.2 % of the depth at
+            2.5 m and 2.5 % at the map's 5 m range (axial noise 4 cm and a 0.11 m disparity
+            step there), so the default keeps a surface's last pixel at an edge but at the
+            farthest ranges, where losing an edge pixel costs the map nothing.
         carve_below_m: Free space is carved along a ray only where the ray runs lower than
             this above the floor: a higher ray may pass over a low obstacle, so it proves
             nothing about the floor beneath it.
@@ -92,6 +99,7 @@ class ObstacleMapConfig:
     depth_stride: int = 2
     flying_pixel_jump_rel: float = 0.1
     flying_pixel_min_support: int = 6
+    flying_pixel_surface_rel: float = 0.03
     carve_below_m: float = 0.05
     robot_radius_m: float = 0.18
     safety_margin_m: float = 0.50
@@ -123,6 +131,10 @@ class ObstacleMapConfig:
         if self.flying_pixel_jump_rel < 0:
             raise ConfigError(
                 f"flying_pixel_jump_rel must be >= 0, got {self.flying_pixel_jump_rel}"
+            )
+        if self.flying_pixel_surface_rel < 0:
+            raise ConfigError(
+                f"flying_pixel_surface_rel must be >= 0, got {self.flying_pixel_surface_rel}"
             )
         if not 0 <= self.flying_pixel_min_support <= 24:
             raise ConfigError(

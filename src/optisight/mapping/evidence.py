@@ -19,6 +19,7 @@ hit, and the floor hidden under the camera's field of view stays unknown.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,21 +53,32 @@ class FrameEvidence:
 
 
 def flying_pixels(
-    depth_m: np.ndarray, jump_rel: float, stride: int = 1, min_support: int = 0
+    depth_m: np.ndarray,
+    jump_rel: float,
+    stride: int = 1,
+    min_support: int = 0,
+    surface_rel: float = 0.0,
 ) -> np.ndarray:
     """``(H, W) bool``: depth pixels that are not samples of a surface.
 
-    A pixel is flagged when either
+    A pixel is flagged when any of these holds:
 
     * it lies strictly between a nearer and a farther pixel on opposite sides along a row or a
       column (offsets 1-1, 1-2 and 2-1, so a pair of adjacent mixed pixels is caught too), more
-      than ``jump_rel`` of its own depth from both: a mix of the two sides of a depth edge; or
+      than ``jump_rel`` of its own depth from both: a mix of the two sides of a depth edge;
     * fewer than ``min_support`` of the 24 other pixels in its 5 x 5 neighbourhood lie within
       ``jump_rel`` of its depth (invalid pixels support nothing). A surface seen at least two
       pixels wide has 8 or more such neighbours even at a corner, while a mixed pixel at an
       edge, whose neighbours are the two sides, other mixes of random weight and the invalid
       shadow band the emitter cannot see, has few: this catches the mixed pixels the first
-      test misses because a neighbour reads nothing.
+      test misses because a neighbour reads nothing;
+    * (with ``surface_rel > 0``) it borders a depth edge (its neighbour on one side differs by
+      more than ``jump_rel``) and lies more than ``surface_rel`` of its depth off the surface
+      on its other side, extrapolated linearly in inverse depth (a plane is linear in inverse
+      depth along a row) from the two pixels there, which agree within ``jump_rel``. A mix
+      weighted towards one side is too close to it for the first test, yet off that surface:
+      seen at a grazing angle through a doorway it lands in the opening, behind the jamb along
+      the ray. The last sample of a surface at an edge lies on its extrapolation and stays.
 
     With ``stride > 1`` only every ``stride``-th pixel in both directions is tested (against
     its full-resolution neighbours): the result equals ``flying_pixels(depth_m,
@@ -95,12 +107,14 @@ def flying_pixels(
         return pad[2 + dy : 2 + dy + h : stride, 2 + dx : 2 + dx + w : stride]
 
     tol = jump_rel * d
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         for back, ahead in ((1, 1), (1, 2), (2, 1)):
             for dy, dx in ((0, 1), (1, 0)):
                 a = shifted(-back * dy, -back * dx)
                 b = shifted(ahead * dy, ahead * dx)
                 out |= ((a - d > tol) & (d - b > tol)) | ((b - d > tol) & (d - a > tol))
+        if surface_rel > 0:
+            out |= _off_surface_at_edge(shifted, d, jump_rel, surface_rel)
         if min_support > 0:
             support = np.zeros(d.shape, dtype=np.int32)
             pad_inner = np.pad(d_full, 2, mode="constant", constant_values=np.nan)
@@ -113,6 +127,23 @@ def flying_pixels(
     return out
 
 
+def _off_surface_at_edge(
+    shifted: Callable[[int, int], np.ndarray], d: np.ndarray, jump_rel: float, surface_rel: float
+) -> np.ndarray:
+    """The third test of :func:`flying_pixels` (``shifted(dy, dx)`` is the neighbour image)."""
+    out = np.zeros(d.shape, dtype=bool)
+    valid_d = np.isfinite(d) & (d > 0)
+    for dy, dx in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+        a1, a2, b = shifted(dy, dx), shifted(2 * dy, 2 * dx), shifted(-dy, -dx)
+        ok = valid_d & (a1 > 0) & (a2 > 0) & (b > 0) & np.isfinite(a1 + a2 + b)
+        smooth = np.abs(a1 - a2) <= jump_rel * np.minimum(a1, a2)
+        edge = np.abs(b - d) > jump_rel * np.minimum(b, d)
+        expected_inv = 2.0 / a1 - 1.0 / a2
+        off = np.abs(1.0 / d - expected_inv) * d > surface_rel
+        out |= ok & smooth & edge & off
+    return out
+
+
 def lift_depth(
     depth_m: np.ndarray,
     intrinsics: CameraIntrinsics,
@@ -120,6 +151,7 @@ def lift_depth(
     stride: int,
     flying_jump_rel: float = 0.0,
     flying_min_support: int = 0,
+    flying_surface_rel: float = 0.0,
 ) -> np.ndarray:
     """World points ``(K, 3)`` of the finite, positive depth samples (every ``stride`` pixel),
     flying pixels (see :func:`flying_pixels`) left out when ``flying_jump_rel > 0``.
@@ -127,7 +159,9 @@ def lift_depth(
     """
     keep = None
     if flying_jump_rel > 0:
-        keep = ~flying_pixels(depth_m, flying_jump_rel, stride, flying_min_support)
+        keep = ~flying_pixels(
+            depth_m, flying_jump_rel, stride, flying_min_support, flying_surface_rel
+        )
     return depth_points_world(depth_m, intrinsics, T_world_camera, stride, keep)
 
 
@@ -166,6 +200,7 @@ def frame_evidence(
         config.depth_stride,
         config.flying_pixel_jump_rel,
         config.flying_pixel_min_support,
+        config.flying_pixel_surface_rel,
     )
     cam = np.asarray(T_world_camera, dtype=np.float64)[:3, 3]
     dx, dy = p[:, 0] - cam[0], p[:, 1] - cam[1]

@@ -263,6 +263,7 @@ class Localizer:
             cfg.stride,
             mcfg.flying_pixel_jump_rel,
             mcfg.flying_pixel_min_support,
+            mcfg.flying_pixel_surface_rel,
         )
         rng = np.hypot(p[:, 0] - obs.pose.x_m, p[:, 1] - obs.pose.y_m)
         keep = (p[:, 2] >= cfg.min_height_m) & (p[:, 2] <= mcfg.ceiling_height_m)

@@ -129,3 +129,25 @@ def test_flying_pixels_beside_a_shadow_band_are_caught_by_their_lack_of_support(
     np.testing.assert_array_equal(
         flying_pixels(noisy, 0.1, 2, 6), flying_pixels(noisy, 0.1, 1, 6)[::2, ::2]
     )
+
+
+def test_a_mix_weighted_towards_one_side_of_an_edge_is_off_that_surface() -> None:
+    # a wall seen at a grazing angle (linear in inverse depth along the row), a doorway's edge,
+    # the floor beyond; the pixel after the wall's last one mixes them, 90 % wall: 0.15 m off
+    # the wall's surface along the ray, which at this angle is 0.15 m into the doorway
+    inv = 1.0 / 3.8 - 0.004 * np.arange(7)
+    floor = 5.7
+    row = np.concatenate([1.0 / inv[:6], [0.9 / inv[6] + 0.1 * floor], floor + 0.02 * np.arange(4)])
+    depth = np.tile(row, (7, 1))
+    mix = 6
+    assert depth[0, mix] - depth[0, mix - 1] < 0.1 * depth[0, mix]  # too close to the wall ...
+    assert not flying_pixels(depth, 0.1, 1, 6)[3, mix]  # ... for the first two tests
+    flagged = flying_pixels(depth, 0.1, 1, 6, surface_rel=0.03)
+    assert flagged[:, mix].all()
+    assert not flagged[:, :mix].any() and not flagged[:, mix + 1 :].any()  # both sides stay
+    # the same row without the mix: the wall's last pixel lies on its extrapolation
+    clean = np.delete(depth, mix, axis=1)
+    assert not flying_pixels(clean, 0.1, 1, 6, surface_rel=0.03).any()
+    np.testing.assert_array_equal(
+        flying_pixels(depth, 0.1, 2, 6, 0.03), flagged[::2, ::2]
+    )  # the strided test agrees with the full one
