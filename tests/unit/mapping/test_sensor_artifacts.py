@@ -113,13 +113,18 @@ def test_flying_pixels_beside_a_shadow_band_are_caught_by_their_lack_of_support(
 
     (ideal,) = look_around("ideal", [ObstacleMapConfig()])
     depth_only = SensorConfig.profile("realistic", motion={"enabled": False})
-    between, support = look_around(
-        depth_only, [ObstacleMapConfig(flying_pixel_min_support=0), ObstacleMapConfig()]
+    no_surface = ObstacleMapConfig(flying_pixel_surface_rel=0.0)
+    between, support, surface = look_around(
+        depth_only,
+        [replace(no_surface, flying_pixel_min_support=0), no_surface, ObstacleMapConfig()],
     )
     near = grow_square(ideal.occupied, 3)  # within 0.15 m of what ideal depth shows
     assert (between.occupied & ~near).sum() > 30
     assert (support.occupied & ~near).sum() <= 0.5 * (between.occupied & ~near).sum()
     assert (support.occupied & near).sum() >= 0.9 * (between.occupied & near).sum()
+    # the mixes next to an edge that lie off its surface: fewer phantoms, the walls kept
+    assert (surface.occupied & ~near).sum() <= 0.7 * (support.occupied & ~near).sum()
+    assert (surface.occupied & near).sum() >= 0.97 * (support.occupied & near).sum()
     noisy = np.zeros((12, 12), dtype=np.float32) + 2.0
     noisy[:, 6:] = 4.0
     noisy[::2, 5] = 3.0  # a column of mixed pixels beside an invalid shadow band
