@@ -120,8 +120,8 @@ class Belief:
         frame_panes: Thresholds of doorways found closed by such a pane (a glass door fills
             its frame), world segments ``(a_xy, b_xy)``.
         bumps: The panes the contacts imply (see
-            :func:`optisight.agent.handlers.recover.bump_panes`) and the frame panes; re-marked
-            on the map after every frame.
+            :func:`optisight.agent.handlers.recover.bump_panes`); they and the frame panes are
+            re-marked on the map after every frame.
         unlocalized_scans: Scans in a row that did not re-localize the target.
         relocalized_at_step: The observation step of the last re-localization attempt.
         tried: Candidate doorways already pursued (world threshold centres).

@@ -158,8 +158,8 @@ class OptiSightAgent:
             if core.belief.start_xy is None:
                 core.belief.start_xy = corrected.pose.xy.copy()
             core.belief.trail.append(corrected.pose.xy.copy())
-            if core.belief.bumps:  # depth sees through them: keep them on the map
-                mark_bumps(core, core.belief.bumps)
+            if core.belief.bumps or core.belief.frame_panes:  # depth sees through them
+                mark_bumps(core)
             core.belief.visit(corrected.pose, core.config.visit_cell_m)
             self._integrated_step = observation.step
             self._corrected = corrected

@@ -95,11 +95,10 @@ def _mark_pane(core: AgentCore, contact: np.ndarray, heading: np.ndarray, step: 
         if not is_target and b.dead_end_near(door.center_xy, dead) is None:
             reason = "closed by a pane depth does not see (glass) in its frame"
             remember_dead_end(core, door, reason, step)
-    panes = bump_panes(
+    b.bumps = bump_panes(
         b.bump_contacts, cfg.bump_pane_half_m, cfg.bump_join_m, cfg.map.robot_radius_m
     )
-    b.bumps = panes + b.frame_panes
-    mark_bumps(core, b.bumps)
+    mark_bumps(core)
     core.emit({"type": "unseen_obstacle", "step": step, "contact_xy": contact.tolist()})
 
 
@@ -144,14 +143,18 @@ def bump_panes(
     return panes
 
 
-def mark_bumps(core: AgentCore, panes: list[tuple[np.ndarray, np.ndarray]]) -> None:
-    """Mark each pane on the map as a wall (depth sees through it, so it is re-marked after
-    every frame)."""
-    step_m = core.map.resolution_m
-    for a, c in panes:
-        n = max(2, int(np.ceil(float(np.linalg.norm(c - a)) / step_m)) + 1)
-        for t in np.linspace(0.0, 1.0, n):
-            core.map.mark_obstacle(a + t * (c - a), step_m / 2, wall=True)
+def mark_bumps(core: AgentCore) -> None:
+    """Mark the panes depth does not see on the map (it sees through them, so they are
+    re-marked after every frame). A pane that fills a doorway's frame is a wall, with the wall
+    margin; a pane known only from contacts is structure, with the furniture margin: where it
+    ends beyond the contacts is unknown, so the robot gives its ends the berth it gives
+    furniture, whose outline depth measures, rather than the small margin of a measured wall."""
+    b, step_m = core.belief, core.map.resolution_m
+    for panes, wall in ((b.bumps, False), (b.frame_panes, True)):
+        for a, c in panes:
+            n = max(2, int(np.ceil(float(np.linalg.norm(c - a)) / step_m)) + 1)
+            for t in np.linspace(0.0, 1.0, n):
+                core.map.mark_obstacle(a + t * (c - a), step_m / 2, structure=True, wall=wall)
 
 
 def _disk_points(centre: np.ndarray, radius_m: float, n: int = 5) -> np.ndarray:

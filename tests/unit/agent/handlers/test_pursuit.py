@@ -116,6 +116,28 @@ def test_a_pane_in_the_frame_of_a_known_doorway_closes_all_of_it(world, kit) -> 
     assert all(core.map.sample(core.map.occupied, xy) for xy in ends)  # jamb to jamb
 
 
+def test_a_free_standing_pane_keeps_the_furniture_margin_a_frame_pane_the_wall_margin(
+    world, kit
+) -> None:
+    obs = world.observe(SINGLE, Pose(1.4, 1.2, math.pi))  # facing the west wall, 1.4 m off
+    core, _ = kit.core(obs)
+    core.belief.candidates = [world.door(SINGLE, FACING_EXIT)]
+    enter_recover(core, State.NAVIGATE, "collision", obs, kit.collided(obs))
+    ((a, c),) = core.belief.bumps
+    mid = (a + c) / 2
+    m = core.map
+    assert m.sample(m.occupied, mid) and not m.sample(m.wall, mid)  # its ends are unknown
+    furniture_m, wall_m = m.inflation_radii_m()
+    assert m.sample(m.keep_out(), mid + np.array([0.0, 0.35 + furniture_m - 0.1]))
+    # a glass door found in the exit's frame is a wall from jamb to jamb
+    at_exit = world.observe(SINGLE, AT_THRESHOLD)
+    enter_recover(core, State.NAVIGATE, "collision", at_exit, kit.collided(at_exit))
+    ((a, c),) = core.belief.frame_panes
+    inward = 0.05 * (c - a) / np.linalg.norm(c - a)
+    assert m.sample(m.wall, a + inward) and m.sample(m.wall, c - inward)
+    assert wall_m < furniture_m
+
+
 def test_unseen_contacts_close_together_are_one_pane_along_their_line() -> None:
     east = np.array([1.0, 0.0])
     along = np.array([math.cos(0.5), math.sin(0.5)])  # a pane at 29 deg to the heading's normal
