@@ -54,6 +54,12 @@ def _lines(out: Path) -> int:
     return len(path.read_text().splitlines()) if path.exists() else 0
 
 
+def _default_sigint() -> None:
+    # a shell that starts the test run in the background (``make test &``) ignores SIGINT, and
+    # an ignored signal stays ignored across exec: give the eval the ^C of a terminal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt_after_first_record(out: Path) -> int:
     proc = subprocess.Popen(
         _cmd(out, "--workers", "2"),
@@ -61,6 +67,7 @@ def _interrupt_after_first_record(out: Path) -> int:
         text=True,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        preexec_fn=_default_sigint,
     )
     try:
         deadline = time.monotonic() + 90
