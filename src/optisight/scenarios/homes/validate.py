@@ -199,14 +199,14 @@ def open_dead_ends(spec: SceneSpec, space: FreeSpace) -> list[str]:
     assert spec.start is not None
     xy = np.asarray(spec.start.position, dtype=float)
     exit_name = spec.exit[1].name
-    openings = [n for n, _ in start_room_openings(spec)]
+    openings = start_room_openings(spec)
     out: list[str] = []
-    for name, kind in start_room_openings(spec):
+    for name, kind in openings:
         if kind != "doorway" or name == exit_name or _glazed(spec, name):
             continue
         centre, normal, _ = spec.opening_threshold(name)
         beyond = ((space.centres - centre) @ normal >= CLAIM_MARGIN_M).reshape(space.shape)
-        alone = space.component(xy, sealed=tuple(n for n in openings if n != name))
+        alone = space.component(xy, sealed=tuple(n for n, _ in openings if n != name))
         if np.any(alone & beyond):
             out.append(name)
     return out
