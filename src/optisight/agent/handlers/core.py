@@ -8,6 +8,7 @@ I/O means asking the reasoner (:meth:`AgentCore.ask`), detecting with the ground
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Any
 
@@ -221,19 +222,29 @@ class AgentCore:
 
     def safe_forward_m(self, obs: Observation, amount_m: float, *, backward: bool = False) -> float:
         """How far (up to ``amount_m``) the robot can drive straight ahead (or back, with
-        ``backward``) before its footprint
-        comes closer to an occupied cell of its own map than the robot radius, and closer than
-        it already is: the last guard before a collision with anything the map shows. The
-        clearance is measured to cell centres (noisy depth draws obstacles a little larger
-        than they are)."""
+        ``backward``) before its footprint comes closer to an occupied cell of its own map than
+        the robot radius, and closer than it already is: the last guard before a collision
+        with anything the map shows.
+
+        Clearance is measured between cell centres, and the surface that put a cell on the
+        map can lie up to half its diagonal nearer: furniture is kept that much farther. Walls
+        are not: the planner's wall margin is about one cell diagonal, and a doorway the robot
+        passes off-centre would stop it at the jamb."""
         m = self.map
         step = m.resolution_m / 2
         dist = np.append(np.arange(step, amount_m, step), amount_m)
         heading = np.array([np.cos(obs.pose.yaw_rad), np.sin(obs.pose.yaw_rad)])
         heading = -heading if backward else heading
         pts = np.vstack([obs.pose.xy, obs.pose.xy + dist[:, None] * heading])
-        clear = m.sample(m.clearance_m("any"), pts, outside=np.inf)
-        bad = np.flatnonzero((clear[1:] < m.config.robot_radius_m) & (clear[1:] < clear[0] - 1e-3))
+        radius = m.config.robot_radius_m
+        closer = np.zeros(len(dist), dtype=bool)
+        for kind, need in (
+            ("furniture", radius + m.resolution_m / math.sqrt(2.0)),
+            ("wall", radius),
+        ):
+            clear = m.sample(m.clearance_m(kind), pts, outside=np.inf)
+            closer |= (clear[1:] < need) & (clear[1:] < clear[0] - 1e-3)
+        bad = np.flatnonzero(closer)
         if bad.size == 0:
             return float(amount_m)
         return float(dist[bad[0] - 1]) if bad[0] > 0 else 0.0

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from optisight.agent.base import State
 from optisight.agent.handlers.navigate import blocked_ahead, note_progress
@@ -29,6 +30,21 @@ def test_a_move_onto_a_mapped_obstacle_is_blocked(world, kit) -> None:
     assert not core.forward_blocked(obs, Action.forward(0.05))  # stops short of it
     assert not core.forward_blocked(obs, Action.turn(30.0))
     assert not core.forward_blocked(obs, Action.backward(0.25))
+
+
+@pytest.mark.parametrize("wall", [False, True])
+def test_the_guard_keeps_furniture_half_a_cell_diagonal_farther(world, kit, wall) -> None:
+    """Clearance is measured between cell centres; the surface that put a furniture cell on
+    the map can lie half the cell's diagonal nearer, so the move stops that much earlier. A
+    wall keeps the robot radius alone (the planner's wall margin is about a cell diagonal)."""
+    obs, core, _ = _core(world, kit, WEST)
+    m = core.map
+    centre = m.cell_to_world(m.world_to_cell(obs.pose.xy + np.array([-0.6, 0.0])))
+    m.mark_obstacle(centre, 0.01, structure=wall, wall=wall)
+    safe = core.safe_forward_m(obs, 1.0)
+    need = core.config.map.robot_radius_m + (0.0 if wall else m.resolution_m / math.sqrt(2.0))
+    gap = float(np.linalg.norm(obs.pose.xy + np.array([-safe, 0.0]) - centre))
+    assert need <= gap <= need + m.resolution_m  # quantized to the cells and half-cell steps
 
 
 def test_moving_away_or_along_what_the_robot_already_touches_is_allowed(world, kit) -> None:
