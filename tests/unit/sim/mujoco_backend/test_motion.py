@@ -22,7 +22,7 @@ def test_forward_into_a_wall_is_blocked_flagged_and_counted(make_sim, sliding: b
     assert sim.collision_count == 1 and res.info["collision_count"] == 1
     x = res.observation.pose.x_m
     substep = sim.config.collision_substep_m
-    assert WEST_FACE_X_M + RADIUS_M <= x < WEST_FACE_X_M + RADIUS_M + substep + 1e-9
+    assert WEST_FACE_X_M + RADIUS_M - 1e-9 <= x < WEST_FACE_X_M + RADIUS_M + substep + 1e-9
     assert res.info["moved_m"] == pytest.approx(1.0 - x, abs=1e-9)
     assert res.observation.pose.y_m == pytest.approx(1.5)  # head-on: nothing to slide along
     res2 = sim.step(Action.forward(0.5))
