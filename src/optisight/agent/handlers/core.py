@@ -20,6 +20,7 @@ from optisight.agent.config import AgentConfig
 from optisight.errors import OptiSightError
 from optisight.mapping import ObstacleMap
 from optisight.mapping.layers import grow_square
+from optisight.mapping.obstacle_map import ClearanceKind
 from optisight.perception.base import Grounder
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.fusion import FusionConfig
@@ -238,10 +239,11 @@ class AgentCore:
         pts = np.vstack([obs.pose.xy, obs.pose.xy + dist[:, None] * heading])
         radius = m.config.robot_radius_m
         closer = np.zeros(len(dist), dtype=bool)
-        for kind, need in (
+        needs: tuple[tuple[ClearanceKind, float], ...] = (
             ("furniture", radius + m.resolution_m / math.sqrt(2.0)),
             ("wall", radius),
-        ):
+        )
+        for kind, need in needs:
             clear = m.sample(m.clearance_m(kind), pts, outside=np.inf)
             closer |= (clear[1:] < need) & (clear[1:] < clear[0] - 1e-3)
         bad = np.flatnonzero(closer)
