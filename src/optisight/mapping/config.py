@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 from optisight.errors import ConfigError
@@ -161,3 +162,12 @@ class ObstacleMapConfig:
     def structure_inflation_m(self) -> float:
         """Robot-centre keep-out radius around wall cells."""
         return self.robot_radius_m + self.wall_margin_m
+
+    @property
+    def furniture_floor_m(self) -> float:
+        """The closest the robot centre may come to a furniture cell, whatever the margins:
+        the robot radius plus half a cell diagonal. Clearance is measured between cell
+        centres, and the surface that put a cell on the map can lie that much nearer. The
+        forward guard stops a move at it, so the planner's keep-out never shrinks below it
+        (a route the guard refuses would be replanned into the same stop)."""
+        return self.robot_radius_m + self.resolution_m / math.sqrt(2.0)

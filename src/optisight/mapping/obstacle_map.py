@@ -402,10 +402,11 @@ class ObstacleMap:
 
     def inflation_radii_m(self, margin_scale: float = 1.0) -> tuple[float, float]:
         """``(furniture_m, wall_m)`` keep-out radii with both margins scaled by
-        ``margin_scale`` (the robot radius is never scaled)."""
+        ``margin_scale`` (the robot radius is never scaled, and furniture keeps at least
+        ``ObstacleMapConfig.furniture_floor_m``)."""
         cfg = self.config
         return (
-            cfg.robot_radius_m + margin_scale * cfg.safety_margin_m,
+            max(cfg.robot_radius_m + margin_scale * cfg.safety_margin_m, cfg.furniture_floor_m),
             cfg.robot_radius_m + margin_scale * cfg.wall_margin_m,
         )
 

@@ -207,6 +207,27 @@ def test_scaled_margins_open_a_gap_the_full_margins_close():
     assert not path_is_clear(plan.path_xy, m)
 
 
+@pytest.mark.parametrize(("gap_m", "passable"), [(0.40, False), (0.50, True)])
+def test_no_margin_scale_brings_a_route_nearer_furniture_than_the_floor(gap_m, passable):
+    """A squeeze (margins scaled to almost nothing) keeps furniture at the robot radius plus
+    half a cell diagonal, where the forward guard stops a move: a 0.40 m gap between two
+    pieces fits the 0.36 m robot but no route the guard would let it drive."""
+    m = empty_map()
+    mark_box(m, 1.0, gap_m / 2, 1.4, 3.0)
+    mark_box(m, 1.0, -3.0, 1.4, -gap_m / 2)
+    mark_wall(m, 1.2, 3.0, 4.9)
+    mark_wall(m, 1.2, -4.9, -3.0)
+    squeeze = WaypointPlanner(PlannerConfig(guard_cells=0))
+    if not passable:
+        with pytest.raises(PlanningError):
+            squeeze.plan((0.0, 0.0), (2.5, 0.0), m, margin_scale=1e-3)
+        return
+    plan = squeeze.plan((0.0, 0.0), (2.5, 0.0), m, margin_scale=1e-3)
+    assert m.inflation_radii_m(1e-3)[0] == m.config.furniture_floor_m
+    clearance = m.sample(m.clearance_m("furniture"), dense(plan.path_xy))
+    assert clearance.min() >= m.config.furniture_floor_m - 1e-9
+
+
 def test_traversable_and_free_distance_queries():
     m = empty_map()
     mark_box(m, 2.0, -1.0, 2.2, 1.0)

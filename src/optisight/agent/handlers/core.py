@@ -8,7 +8,6 @@ I/O means asking the reasoner (:meth:`AgentCore.ask`), detecting with the ground
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from typing import Any
 
@@ -228,9 +227,10 @@ class AgentCore:
         with anything the map shows.
 
         Clearance is measured between cell centres, and the surface that put a cell on the
-        map can lie up to half its diagonal nearer: furniture is kept that much farther. Walls
-        are not: the planner's wall margin is about one cell diagonal, and a doorway the robot
-        passes off-centre would stop it at the jamb."""
+        map can lie up to half its diagonal nearer: furniture is kept that much farther
+        (``ObstacleMapConfig.furniture_floor_m``, which the planner's keep-out also keeps).
+        Walls are not: the planner's wall margin is about one cell diagonal, and a doorway the
+        robot passes off-centre would stop it at the jamb."""
         m = self.map
         step = m.resolution_m / 2
         dist = np.append(np.arange(step, amount_m, step), amount_m)
@@ -240,7 +240,7 @@ class AgentCore:
         radius = m.config.robot_radius_m
         closer = np.zeros(len(dist), dtype=bool)
         needs: tuple[tuple[ClearanceKind, float], ...] = (
-            ("furniture", radius + m.resolution_m / math.sqrt(2.0)),
+            ("furniture", m.config.furniture_floor_m),
             ("wall", radius),
         )
         for kind, need in needs:
