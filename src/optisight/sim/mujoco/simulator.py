@@ -19,6 +19,7 @@ import numpy as np
 from optisight.errors import RendererError, SimulatorError
 from optisight.geometry.camera import T_world_camera_from_pose, wrap_angle
 from optisight.sim.base import SimConfig
+from optisight.sim.mujoco import renderers
 from optisight.sim.mujoco.compile import CompiledScene, compile_scene
 from optisight.sim.mujoco.optics import SceneOptics, hides_glass, render_sensor_depth
 from optisight.sim.mujoco.render import colour_and_depth, one_pass_depth, reads_both
@@ -45,12 +46,6 @@ TILT_LIMITS_DEG = (-80.0, 30.0)
 """Range SET_TILT is clamped to."""
 
 _GEOM = int(mujoco.mjtObj.mjOBJ_GEOM)
-
-_GL_HELP = (
-    "MuJoCo could not create an OpenGL context for offscreen rendering ({err}). On a headless "
-    "Linux machine install the EGL/Mesa libraries (sudo apt-get install -y libegl1 "
-    "libgl1-mesa-dri) and set MUJOCO_GL=egl before starting Python."
-)
 
 
 class MujocoSimulator:
@@ -142,12 +137,14 @@ class MujocoSimulator:
         if self._compiled is not None and self._compiled.scene == scene:
             return
         compiled = compile_scene(scene, self.config)
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
         self._compiled = compiled
         self._data = mujoco.MjData(compiled.model)
-        self._renderer = _make_renderer(compiled.model, self.config)
+        _check_egl()
+        cfg = self.config
+        if self._renderer is None or not renderers.rebind(self._renderer, compiled.model):
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = renderers.acquire(compiled.model, cfg.height, cfg.width)
         depth_cfg = self.config.sensors.depth
         self._optics = None
         if depth_cfg.glass_transparent or depth_cfg.mirror_reflected:
@@ -161,9 +158,10 @@ class MujocoSimulator:
         )
 
     def close(self) -> None:
-        """Release the renderer and model (idempotent)."""
+        """Release the renderer (kept for the next scene, see :mod:`.renderers`) and the
+        model (idempotent)."""
         if self._renderer is not None:
-            self._renderer.close()
+            renderers.release(self._renderer)
         self._renderer = None
         self._data = None
         self._compiled = None
@@ -466,11 +464,3 @@ def _check_egl() -> None:
     message = mujoco_render_error()
     if message is not None:
         raise RendererError(message)
-
-
-def _make_renderer(model: mujoco.MjModel, config: SimConfig) -> mujoco.Renderer:
-    _check_egl()
-    try:
-        return mujoco.Renderer(model, height=config.height, width=config.width)
-    except Exception as exc:  # GL failures surface as many error types
-        raise RendererError(_GL_HELP.format(err=f"{type(exc).__name__}: {exc}")) from exc
