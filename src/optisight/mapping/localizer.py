@@ -30,12 +30,12 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 from optisight.errors import ConfigError
 from optisight.geometry.camera import wrap_angle
 from optisight.mapping.evidence import lift_depth
 from optisight.mapping.layers import grow_square
+from optisight.mapping.likelihood import sample_shifted
 from optisight.mapping.obstacle_map import ObstacleMap
 from optisight.types import Observation, Pose
 
@@ -290,8 +290,10 @@ class Localizer:
         th = np.radians(yaws)
         c, s = np.cos(th)[:, None], np.sin(th)[:, None]
         rot = np.stack([c * rel[:, 0] - s * rel[:, 1], s * rel[:, 0] + c * rel[:, 1]], -1)
-        q = rot[:, None] + robot_xy + sxy[None, :, None]  # (K, S, N, 2)
-        lik = _likelihood(grid.clearance_m("any"), cfg.sigma_m, grid, q)
+        steps = len(shifts) // 2
+        lik = sample_shifted(  # (K, S, N)
+            grid.clearance_m("any"), cfg.sigma_m, grid, rot + robot_xy, steps, cfg.shift_step_m
+        )
         score = lik.mean(axis=-1)  # (K, S)
         k0 = int(np.argmin(np.abs(yaws)))
         s0 = int(np.argmin(np.abs(sxy).sum(axis=1)))
@@ -341,32 +343,6 @@ def _near_seen(points: np.ndarray, grid: ObstacleMap, radius_m: float) -> np.nda
     cells = max(round(radius_m / grid.resolution_m), 0)
     seen = grow_square(~grid.unknown, cells) if cells else ~grid.unknown
     return grid.sample(seen, points, outside=False)
-
-
-def _likelihood(
-    clearance_m: np.ndarray, sigma_m: float, grid: ObstacleMap, xy: np.ndarray
-) -> np.ndarray:
-    """The likelihood field ``exp(-d^2 / 2 sigma^2)`` (``d`` the clearance at cell centres)
-    interpolated bilinearly at world points ``(..., 2)``; 0 outside the window.
-
-    Nearest-cell lookups would make the score flat within a cell and let a half-cell shift win
-    on quantization alone. The field is evaluated only over the cells the points can touch (the
-    same values as over the whole map: the interpolation reads the 4 cells around a point).
-    """
-    f = (xy - grid.origin_xy) / grid.resolution_m - 0.5
-    cols, rows = f[..., 0].ravel(), f[..., 1].ravel()
-    if not rows.size:
-        return np.zeros(xy.shape[:-1])
-    ny, nx = clearance_m.shape
-    r0, c0 = (max(math.floor(v.min()), 0) for v in (rows, cols))
-    r1, c1 = (min(math.floor(v.max()) + 2, n) for v, n in ((rows, ny), (cols, nx)))
-    if r1 <= r0 or c1 <= c0:  # every point outside the window
-        return np.zeros(xy.shape[:-1])
-    field = np.exp(-0.5 * (clearance_m[r0:r1, c0:c1] / sigma_m) ** 2)
-    out = ndimage.map_coordinates(
-        field, [rows - r0, cols - c0], order=1, mode="grid-constant", cval=0.0, prefilter=False
-    )
-    return out.reshape(xy.shape[:-1])
 
 
 def _axis(half: float, step: float) -> np.ndarray:
