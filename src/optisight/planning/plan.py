@@ -151,6 +151,21 @@ class Plan:
         note = f"extended by {len(waypoints) - len(self.waypoints_xy)} waypoints not checked"
         return replace(self, waypoints_xy=waypoints, length_m=length_m, notes=(*self.notes, note))
 
+    def ahead_of(self, direction_xy: Any) -> Plan:
+        """This plan without the waypoints that lie behind its start along ``direction_xy``
+        (the last waypoint is always kept): a robot already past a doorway's threshold goes on
+        rather than back to it."""
+        start = np.asarray(self.start_xy, dtype=float)
+        ahead = (self.waypoints_xy - start) @ np.asarray(direction_xy, dtype=float) > 0.0
+        ahead[-1] = True
+        if bool(np.all(ahead)):
+            return self
+        waypoints = self.waypoints_xy[ahead]
+        path = np.vstack([start[None], waypoints])
+        length_m = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        note = f"{int((~ahead).sum())} waypoints behind the start dropped"
+        return replace(self, waypoints_xy=waypoints, length_m=length_m, notes=(*self.notes, note))
+
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict for traces."""
         return {

@@ -246,3 +246,12 @@ def test_extended_plan_appends_resampled_waypoints():
     assert longer.length_m == pytest.approx(plan.length_m + 1.0 + 1.2)
     assert np.linalg.norm(np.diff(longer.path_xy, axis=0), axis=1).max() <= 0.5 + 1e-9
     assert "not checked" in longer.notes[-1] and plan.extended([]) is plan
+
+
+def test_ahead_of_drops_the_waypoints_behind_the_start():
+    plan = WaypointPlanner().plan((0.0, 0.0), (-1.0, 0.0), empty_map())  # back to a threshold
+    on = plan.extended([[-1.0, 0.0], [1.5, 0.0]]).ahead_of((1.0, 0.0))  # then on beyond it
+    assert np.all(on.waypoints_xy[:, 0] > 0.0)
+    np.testing.assert_allclose(on.waypoints_xy[-1], [1.5, 0.0])
+    assert on.length_m == pytest.approx(1.5) and "behind the start dropped" in on.notes[-1]
+    assert plan.ahead_of((-1.0, 0.0)) is plan  # nothing behind

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from optisight.agent.base import Decision, State
-from optisight.agent.belief import route_signature, signed_distance_past
+from optisight.agent.belief import came_through, route_signature, signed_distance_past
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.navigate import path_still_clear
 from optisight.agent.handlers.pursuit import door_candidates, relocalize
@@ -84,6 +84,9 @@ def plan_route(core: AgentCore, door: DoorTarget, obs: Observation) -> Plan:
     beyond_m = cfg.route_beyond_goal_m + cfg.success_buffer_m
     tail = [door.center_xy, door.goal_xy + beyond_m * door.normal_xy]
     plan = plan.extended(np.asarray(tail))
+    if before > 0.0 and came_through(door, b.trail, cfg.through_tolerance_m):
+        # through the opening already (a re-scan beyond it): on from here, not back to it
+        plan = plan.ahead_of(door.normal_xy)
     if route_signature(plan.waypoints_xy, cfg.route_cell_m) in b.blocked_routes:
         raise PlanningError("the only route found is one that was already blocked")
     return plan

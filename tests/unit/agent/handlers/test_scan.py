@@ -30,6 +30,23 @@ def test_the_route_ends_beyond_the_goal(world, kit, beyond_m, buffer_m) -> None:
     np.testing.assert_allclose(plan.waypoints_xy[-1], expected)
 
 
+@pytest.mark.parametrize("came_through", [True, False])
+def test_beyond_the_threshold_the_route_goes_on_not_back(world, kit, came_through) -> None:
+    """Through the opening already (a re-scan 0.3 m past it): on to beyond the goal; past
+    the line without having come through the opening: back to its centre first."""
+    door = world.door(TURN, FACING_EXIT)
+    past = Pose(1.5, door.center_xy[1] - 0.3, SOUTH)
+    obs = world.observe(TURN, past, tilt_deg=-40.0)
+    core, _ = kit.core(obs)
+    if came_through:
+        core.belief.trail = [np.array([1.5, 1.0]), obs.pose.xy.copy()]
+    plan = plan_route(core, door, obs)
+    ahead = (plan.waypoints_xy - obs.pose.xy) @ door.normal_xy
+    beyond_m = core.config.route_beyond_goal_m + core.config.success_buffer_m
+    np.testing.assert_allclose(plan.waypoints_xy[-1], door.goal_xy + beyond_m * door.normal_xy)
+    assert bool(np.all(ahead > 0.0)) is came_through
+
+
 def test_a_route_that_was_blocked_is_not_planned_again(world, kit) -> None:
     door = world.door(TURN, FACING_EXIT)
     obs = world.observe(TURN, FACING_EXIT, tilt_deg=-40.0)
