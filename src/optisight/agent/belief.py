@@ -110,6 +110,8 @@ class Belief:
             localizes again, or ``None`` (Find takes the best detection).
         find_box: The pixel box of a target the reasoner saw where perception proposed
             nothing; Find then only considers detections centred inside it, or ``None``.
+        find_heading_rad: The world heading of that box's centre from the view it was seen
+            in (Find drives that way when it cannot localize the target), or ``None``.
         find_phrase: The reasoner's phrase for such a target; Find prompts the grounder with it
             first (an open-vocabulary grounder; depth geometry ignores prompts), or ``None``.
         offer: The marks offered with the pending or last reasoner request, or ``None`` ...
@@ -176,6 +178,7 @@ class Belief:
     looked_around_at: DoorTarget | None = None
     pursued: DoorTarget | None = None
     find_box: tuple[float, float, float, float] | None = None
+    find_heading_rad: float | None = None
     find_phrase: str | None = None
     offer: MarkedCandidates | None = None
     offer_obs: Observation | None = None

@@ -11,7 +11,7 @@ import numpy as np
 from optisight.agent.base import Decision, State
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.pursuit import CANDIDATE_PROMPTS, pick_for_find
-from optisight.geometry.camera import bearing_of_pixel
+from optisight.geometry.camera import bearing_of_pixel, wrap_angle
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.perception.door_target import DoorTarget
 from optisight.perception.fusion import fuse_door_targets
@@ -53,6 +53,7 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
             b.find_fail_xy = obs.pose.xy
             return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
         b.door, b.pursued, b.find_box, b.find_phrase = door, None, None, None
+        b.find_heading_rad = None
         b.unlocalized_scans = 0
         b.relocalized_at_step = obs.step
         b.remember_candidate(door, cfg.dead_end_radius_m)
@@ -63,13 +64,35 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
             b.looked_before_commit, b.look_turns_left = True, cfg.dead_end_look_turns
         return core.goto(F, State.SCAN, "target localized in 3D")
     if b.find_pass >= cfg.find_passes:
+        heading = b.find_heading_rad if b.find_box is not None else None
         b.reset_find()
-        b.pursued, b.find_box, b.find_phrase = None, None, None
+        b.pursued, b.find_box, b.find_heading_rad, b.find_phrase = None, None, None, None
         b.find_failures += 1
         b.find_fail_xy = obs.pose.xy
-        return core.goto(F, State.SEARCH, "target not confirmed; back to Search")
+        leg = None if heading is None else _approach_unconfirmed(core, obs, heading)
+        return leg or core.goto(F, State.SEARCH, "target not confirmed; back to Search")
     pan = cfg.find_pan_deg * (1 if b.find_pass % 2 else -1) * (1 if b.find_pass < 2 else 2)
     return core.act(F, F, Action.turn(pan), "new view for the next pass")
+
+
+def _approach_unconfirmed(core: AgentCore, obs: Observation, heading: float) -> Decision | None:
+    """The reasoner saw a target where perception localizes nothing (too far, too oblique, cut
+    by clutter): drive towards it, as far as the map shows free floor (an exploration leg's
+    length at most), and ask again on arrival. ``None`` when there is no room to move."""
+    b, cfg = core.belief, core.config
+    free = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.explore_free_max_m)
+    moves = min(
+        int((free - cfg.explore_stop_short_m) / cfg.explore_step_m), cfg.explore_moves_per_leg
+    )
+    if moves < 1:
+        return None
+    b.pending.extend(
+        (Action.forward(cfg.explore_step_m), "towards the unconfirmed target") for _ in range(moves)
+    )
+    b.ask_on_arrival = True
+    turn = math.degrees(float(wrap_angle(heading - obs.pose.yaw_rad)))
+    why = f"target not confirmed: {moves * cfg.explore_step_m:.2f} m towards where it was seen"
+    return core.act(F, State.SEARCH, Action.turn(turn), why)
 
 
 def _centring_turn(core: AgentCore, obs: Observation, det: Detection) -> float | None:

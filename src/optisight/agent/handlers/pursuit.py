@@ -20,6 +20,7 @@ import numpy as np
 
 from optisight.agent.belief import distance_m
 from optisight.agent.handlers.core import AgentCore
+from optisight.geometry.camera import bearing_of_pixel
 from optisight.perception.base import DOOR_PROMPTS
 from optisight.perception.candidates import MarkedCandidates, box_iou, propose_marks
 from optisight.perception.door_target import DoorTarget
@@ -78,10 +79,14 @@ def pursued_from(core: AgentCore, obs: Observation, reply: Reply) -> DoorTarget 
     b, cfg = core.belief, core.config
     size = (obs.intrinsics.width, obs.intrinsics.height)
     det = chosen_detection(b.offer, reply, size, cfg.mark_box_iou)
-    b.find_box, b.find_phrase = None, None
+    b.find_box, b.find_heading_rad, b.find_phrase = None, None, None
     if det is None:
         if reply.target_box is not None:
             b.find_box = box_to_pixels(reply.target_box, size)
+            view = b.offer_obs or obs
+            x0, y0, x1, y1 = b.find_box
+            theta, _ = bearing_of_pixel(view.intrinsics, np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
+            b.find_heading_rad = view.pose.yaw_rad - float(theta)  # theta is positive right
         b.find_phrase = reply.target_phrase
         return None
     # The offer was made on the asked view: localize on that pose (the reply may arrive later).

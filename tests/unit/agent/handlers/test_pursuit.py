@@ -14,6 +14,7 @@ from optisight.agent.belief import DeadEnd
 from optisight.agent.handlers.recover import bump_panes, enter_recover
 from optisight.agent.handlers.scan import plan_shrinking
 from optisight.errors import PlanningError
+from optisight.geometry.camera import wrap_angle
 from optisight.perception.base import make_grounder
 from optisight.perception.door_target import DoorTarget
 from optisight.reasoning.schema import box_from_pixels
@@ -241,3 +242,30 @@ def test_a_phrase_for_an_unproposed_target_prompts_find(world, kit) -> None:
     rig.agent.act(obs, None)  # the first Find pass
     _, prompts = rig.grounder.calls[-1]
     assert prompts[0] == "the green door" and "doorway" in prompts
+
+
+@pytest.mark.parametrize("with_box", [True, False])
+def test_a_target_perception_cannot_localize_is_approached(world, kit, with_box) -> None:
+    """The reasoner sees the exit (a box, no mark) where perception finds nothing: once Find
+    gives up, the robot turns towards the box and drives a leg that way, asking again on
+    arrival; without a box it only goes back to Search."""
+    pose = Pose(1.0, 0.8, NORTH)
+    obs = world.observe(SINGLE, pose)
+    det = make_grounder("sim-semantic").detect(obs, ("doorway",))[0]
+    box = box_from_pixels(det.box_xyxy, (obs.intrinsics.width, obs.intrinsics.height))
+    sim = world.sim(SINGLE, pose)
+    reply = kit.reply(True, target_box=box if with_box else None)
+    rig = kit.rig(obs, reasoner=kit.Reasoner([reply]))  # its grounder detects nothing
+    gave_up = lambda d: d.state is State.FIND and d.next_state is State.SEARCH  # noqa: E731
+    decisions, _ = kit.run(rig, sim, obs, 8, until=gave_up)
+    last, b = decisions[-1], rig.agent.belief
+    assert last.next_state is State.SEARCH and "not confirmed" in last.reason
+    if not with_box:
+        assert last.action is None and not b.pending
+        return
+    toward = math.atan2(EXIT_XY[1] - pose.y_m, EXIT_XY[0] - pose.x_m)
+    sign = {"turn_left": 1.0, "turn_right": -1.0}[last.action.kind.value]
+    heading = sim.pose.yaw_rad + sign * math.radians(last.action.amount)
+    assert abs(math.degrees(float(wrap_angle(heading - toward)))) < 5.0
+    assert len(b.pending) >= 1 and b.ask_on_arrival
+    assert all(a.kind.value == "move_forward" for a, _ in b.pending)
