@@ -34,7 +34,8 @@ class AgentConfig:
         search_left_first: Sweep to the left (counter-clockwise) first.
         search_ask_every_sweep: Ask the reasoner again after every sweep even when nothing
             was flagged (the paper's schedule; more requests). ``None`` (default): when the
-            reasoner is a VLM.
+            reasoner is a VLM or a bound of one (``oracle``, ``random``; see
+            ``AgentCore.vlm_protocol``).
         look_before_commit: When Find localizes the first target while no other doorway is
             known, look around once in ``dead_end_look_turns`` turns of
             ``dead_end_look_turn_deg`` (remembering every doorway in view) before driving to it:

@@ -98,6 +98,11 @@ class AsyncReasoner:
         return self.reasoner.uses_vlm
 
     @property
+    def stands_for_vlm(self) -> bool:
+        """Whether the wrapped reasoner is a bound of a VLM (see ``AgentCore.vlm_protocol``)."""
+        return bool(getattr(self.reasoner, "stands_for_vlm", False))
+
+    @property
     def is_oracle(self) -> bool:
         """Whether the wrapped reasoner answers from ground truth."""
         return bool(getattr(self.reasoner, "is_oracle", False))

@@ -189,6 +189,7 @@ class OracleReasoner:
     name = "oracle"
     uses_vlm = False
     is_oracle = True
+    stands_for_vlm = True  # the score a perfect VLM would reach: asked as a VLM is
 
     def __init__(self, config: OracleReasonerConfig | None = None, **options: Any) -> None:
         base = config if config is not None else OracleReasonerConfig()

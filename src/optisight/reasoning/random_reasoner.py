@@ -41,6 +41,7 @@ class RandomReasoner:
     name = "random"
     uses_vlm = False
     is_oracle = False
+    stands_for_vlm = True  # the chance level of a VLM: asked as a VLM is
 
     def __init__(self, seed: int = 0, scenario_id: str = "") -> None:
         self.seed, self.scenario_id = int(seed), str(scenario_id)

@@ -69,6 +69,7 @@ class ScriptedReasoner:
     raises: Exception | None = None
     name: str = "scripted"
     uses_vlm: bool = False
+    stands_for_vlm: bool = False
     calls: list[tuple[str, ReasonerContext]] = field(default_factory=list)
 
     def ask(self, state: str, observation: Observation, context: ReasonerContext) -> Reply:

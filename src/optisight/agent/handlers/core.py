@@ -265,6 +265,15 @@ class AgentCore:
         pts = obs.pose.xy + np.stack([a * c - lat * s, a * s + lat * c], axis=1)
         return not bool(np.all(m.sample(seen, pts, outside=False)))
 
+    @property
+    def vlm_protocol(self) -> bool:
+        """Whether the reasoner is asked as a VLM is: on the paper's schedule, its judgment of
+        the views above perception's candidates. True for a VLM and for the bounds that stand
+        for one (the ``oracle`` and ``random`` reasoners); the heuristic, which judges
+        perception's own candidates, is asked when perception flags one."""
+        r = self.reasoner
+        return bool(r.uses_vlm or getattr(r, "stands_for_vlm", False))
+
     def believes_past(self, door: DoorTarget, obs: Observation) -> bool:
         """Past ``door``'s threshold by the margin, plus a buffer for localization error, having
         come through its opening (see :func:`came_through`)."""

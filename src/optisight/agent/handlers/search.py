@@ -105,7 +105,7 @@ def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
     and localize it again (Find). Not with a VLM: perception's candidates are the heuristic's
     own evidence, but they do not override what a VLM judged of the same views."""
     b, cfg = core.belief, core.config
-    if core.reasoner.uses_vlm:
+    if core.vlm_protocol:
         return None
     best, best_d = None, math.inf
     for c in b.candidates:
@@ -129,11 +129,11 @@ def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
 
 def sweep_turn(core: AgentCore) -> Decision:
     """One rotation of the scan sweep (``explore_sweep_deg`` after an exploration leg when the
-    reasoner is not a VLM)."""
+    reasoner is not asked as a VLM)."""
     b, cfg = core.belief, core.config
     b.sweep_turns_left -= 1
     step_deg = cfg.search_turn_deg
-    if b.explore_legs > 0 and not core.reasoner.uses_vlm:  # no VLM decision points to keep
+    if b.explore_legs > 0 and not core.vlm_protocol:  # no VLM decision points to keep
         step_deg = max(step_deg, cfg.explore_sweep_deg)
     b.turned_deg += step_deg
     sign = 1.0 if cfg.search_left_first else -1.0
@@ -206,7 +206,7 @@ def at_decision_point(core: AgentCore, obs: Observation) -> bool:
         return True
     every_sweep = cfg.search_ask_every_sweep
     if every_sweep is None:  # the paper's schedule for a VLM, perception-triggered otherwise
-        every_sweep = core.reasoner.uses_vlm
+        every_sweep = core.vlm_protocol
     if b.sweep_turns_left <= 0 and every_sweep and novel_view(core, obs, cfg.sweep_view_tol_deg):
         return True
     if not cfg.search_candidate_check or not novel_view(core, obs, cfg.candidate_view_tol_deg):

@@ -121,6 +121,30 @@ def test_after_an_exploration_leg_sweeps_are_coarser_without_a_vlm(
     assert [d.action for d in decisions] == [Action.turn(step_deg)] * 3
 
 
+@pytest.mark.parametrize(
+    ("uses_vlm", "stands_for_vlm", "asks"), [(False, False, 1), (True, False, 2), (False, True, 2)]
+)
+def test_a_vlm_and_the_bounds_of_one_are_asked_after_every_sweep(
+    world, kit, uses_vlm, stands_for_vlm, asks
+) -> None:
+    """The paper's schedule by default for a VLM and for the oracle and random reasoners that
+    stand for one; the heuristic (neither) is asked when perception flags a candidate."""
+    sim = world.sim(TURN, TURN_FACING_WALL)
+    reasoner = kit.Reasoner(uses_vlm=uses_vlm, stands_for_vlm=stands_for_vlm)
+    rig = kit.rig(sim.observe(), reasoner=reasoner)
+    kit.run(rig, sim, sim.observe(), 10)
+    assert len(rig.reasoner.calls) == asks
+
+
+def test_the_oracle_and_random_reasoners_stand_for_a_vlm() -> None:
+    from optisight.reasoning.heuristic import HeuristicReasoner
+    from optisight.reasoning.oracle import OracleReasoner
+    from optisight.reasoning.random_reasoner import RandomReasoner
+
+    assert OracleReasoner().stands_for_vlm and RandomReasoner().stands_for_vlm
+    assert not getattr(HeuristicReasoner, "stands_for_vlm", False)
+
+
 @pytest.mark.parametrize(("every_sweep", "asks"), [(False, 1), (True, 2)])
 def test_search_asks_again_after_a_sweep_only_when_configured(
     world, kit, every_sweep, asks
