@@ -53,7 +53,7 @@ def handle_find(core: AgentCore, obs: Observation) -> Decision:
             b.find_fail_xy = obs.pose.xy
             return core.goto(F, State.SEARCH, f"a known dead end ({known.reason}); search on")
         b.door, b.pursued, b.find_box, b.find_phrase = door, None, None, None
-        b.find_heading_rad = None
+        b.find_heading_rad = None  # the reasoner's box, if any, was this target
         b.unlocalized_scans = 0
         b.relocalized_at_step = obs.step
         b.remember_candidate(door, cfg.dead_end_radius_m)

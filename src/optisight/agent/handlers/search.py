@@ -102,8 +102,9 @@ def after_full_turn(core: AgentCore, obs: Observation) -> Decision:
 
 def revisit_candidate(core: AgentCore, obs: Observation) -> Decision | None:
     """Face the nearest remembered doorway that is neither a known dead end nor already tried,
-    and localize it again (Find). Not with a VLM: perception's candidates are the heuristic's
-    own evidence, but they do not override what a VLM judged of the same views."""
+    and localize it again (Find). Not when the reasoner is asked as a VLM is
+    (``AgentCore.vlm_protocol``): perception's candidates are the heuristic's own evidence, but
+    they do not override what a VLM judged of the same views."""
     b, cfg = core.belief, core.config
     if core.vlm_protocol:
         return None
