@@ -140,7 +140,7 @@ def test_random_doorway_picks_one_of_the_doorways_it_saw_and_is_reproducible(tmp
     assert runs[0] == runs[1]  # seeded from the first frame: the same run twice
 
 
-def test_random_doorway_claims_past_the_first_threshold_it_gets_through(tmp_path):
+def test_random_doorway_claims_past_the_first_threshold_it_drives_through(tmp_path):
     sc = get_scenario("house-smoke-semantic-disambiguation-v2")  # seed 11 draws dead ends
     cfg = RunConfig(
         sim_config=replace(EVAL_SIM_CONFIG, sensors="realistic"),
@@ -151,15 +151,15 @@ def test_random_doorway_claims_past_the_first_threshold_it_gets_through(tmp_path
     events = read_trace(tmp_path / "trace.jsonl")
     doors = [e for e in events if e["type"] == "door_target" and "choice" in e]
     centre, _, width_m = sc.scene(11).exit_threshold()
-    assert math.dist(doors[0]["center_xy"], centre) > width_m  # the first pick is a dead end
+    assert all(math.dist(d["center_xy"], centre) > width_m for d in doors)  # never the way out
     assert not [e for e in events if e["type"] == "dead_end_check"]  # no look beyond
-    # a pick is given up only because the robot cannot get through it (a shallow closet)
-    dead_ends = [e for e in events if e["type"] == "dead_end"]
-    assert len(dead_ends) == len(doors) - 1
-    assert all("no way through" in e["reason"] for e in dead_ends)
-    assert rec.metrics is not None and rec.metrics.claimed_success  # past the last pick
-    last_is_exit = math.dist(doors[-1]["center_xy"], centre) < width_m
-    assert rec.metrics.outcome == ("success" if last_is_exit else "false_claim")
+    # the closet is too shallow to stand the claim margin past its threshold: where the FSM
+    # gives it up, the baseline, having driven through its doorway, claims there
+    assert all("no way through" in e["reason"] for e in events if e["type"] == "dead_end")
+    last = [e for e in events if e["type"] == "decision"][-1]
+    assert last["reason"].startswith("through the chosen doorway")
+    assert rec.metrics is not None and rec.metrics.claimed_success
+    assert rec.metrics.outcome == "false_claim"
 
 
 def test_oracle_path_follows_the_true_pose_under_realistic_sensing(tmp_path):

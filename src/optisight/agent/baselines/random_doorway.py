@@ -7,8 +7,10 @@ uniformly at random and hands it to the FSM's Scan / Navigate / Recover handlers
 around obstacles and drive through it. No reasoner judges the candidates, nothing is
 remembered about dead ends, and the FSM's checks before claiming (the dead end beyond the
 threshold, the wall beside the opening) are off: it claims past the first threshold it drives
-through. It measures what "find any opening and go" scores on a suite (on scenes with several
-doorways it should succeed about once per doorway count).
+through (where the FSM would give a doorway up with the robot beyond its threshold, a closet
+too shallow to stand the claim margin in, it claims there). It measures what "find any opening
+and go" scores on a suite (on scenes with several doorways it should succeed about once per
+doorway count).
 
 The random generator is seeded from the first frame (its depth image), which is a function of
 (scenario, seed, config) alone, so every run is reproducible.
@@ -23,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from optisight.agent.base import Decision, EventSink, State
+from optisight.agent.belief import came_through, signed_distance_past
 from optisight.agent.fsm import OptiSightAgent
 from optisight.agent.handlers.find import door_dict
 from optisight.agent.registry import PolicyContext
@@ -70,8 +73,20 @@ class RandomDoorwayPolicy:
         """Spin and collect while in Search, else the FSM's handlers drive."""
         core = self._agent.core
         if core.belief.state is not State.SEARCH or (last is not None and last.collided):
+            door = core.belief.door
             decision = self._agent.act(observation, last)
             if core.belief.state is State.SEARCH and not decision.done:
+                if door is not None and self._through(door):
+                    # a closet too shallow to stand the claim margin past its threshold: the
+                    # baseline drove through its doorway, and claims there
+                    return core.act(
+                        decision.state,
+                        State.DONE,
+                        Action.stop(),
+                        "through the chosen doorway, and no farther way: stop",
+                        done=True,
+                        claimed_success=True,
+                    )
                 self._start_spin()  # Recover gave the doorway up: look again
             return decision
         observation = self._agent.integrate(observation)
@@ -99,6 +114,15 @@ class RandomDoorwayPolicy:
         return core.goto(
             State.SEARCH, State.SCAN, f"doorway {pick + 1} of {len(self._candidates)}, at random"
         )
+
+    def _through(self, door: DoorTarget) -> bool:
+        """Past ``door``'s threshold (where the robot believes it is: the last point of its
+        trail), having come through its opening (the FSM's test)."""
+        core = self._agent.core
+        trail = core.belief.trail
+        if not trail or signed_distance_past(door, trail[-1]) <= 0.0:
+            return False
+        return came_through(door, trail, core.config.through_tolerance_m)
 
     def _collect(self, observation: Observation) -> None:
         core = self._agent.core
