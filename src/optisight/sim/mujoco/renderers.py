@@ -60,10 +60,12 @@ def acquire(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
 
 
 def release(r: mujoco.Renderer) -> None:
-    """Keep ``r`` for the next scene (closed instead when it cannot be rebound or enough
-    renderers are idle)."""
+    """Keep ``r`` for the next scene (closed instead when it cannot be rebound, enough
+    renderers are idle, or a Habitat-Sim simulator has ended this process's EGL display)."""
+    from optisight.sim.habitat.gl_guard import mujoco_render_error
+
     with _lock:
-        if len(_idle) < _MAX_IDLE and rebindable(r):
+        if len(_idle) < _MAX_IDLE and rebindable(r) and mujoco_render_error() is None:
             _idle.append(r)
             return
     r.close()
