@@ -84,6 +84,9 @@ class Reasoner(Protocol):
         name: The registry name of the backend.
         uses_vlm: True if a vision-language model answers (False for the heuristic).
         is_oracle: True if it answers from ground truth (the ``oracle`` reasoner).
+
+    A reasoner may also set ``stands_for_vlm = True`` (the ``oracle`` and ``random`` bounds of
+    a VLM): the agent then asks it as it asks a VLM (``AgentCore.vlm_protocol``).
     """
 
     name: str

@@ -22,7 +22,7 @@ from optisight.agent.base import Decision, State
 from optisight.agent.handlers.core import AgentCore
 from optisight.errors import PlanningError
 from optisight.mapping.frontiers import Frontier, find_frontiers
-from optisight.types import Observation
+from optisight.types import Action, Observation
 
 S = State.SEARCH
 
@@ -87,3 +87,14 @@ def step_frontier_leg(core: AgentCore, obs: Observation) -> Decision | None:
     b.explore_steps += 1
     left = float(np.linalg.norm(follower.remaining_xy[-1] - obs.pose.xy))
     return core.act(S, S, action, f"explore: to the frontier ({left:.2f} m)")
+
+
+def queue_leg(core: AgentCore, free_m: float, reason: str, at_least: int = 0) -> int:
+    """Queue the forward steps of a straight leg with ``free_m`` of free floor ahead: up to
+    ``explore_stop_short_m`` short of it, ``at_least`` and at most ``explore_moves_per_leg``
+    steps of ``explore_step_m``. Returns the number queued."""
+    cfg = core.config
+    fits = int(max((free_m - cfg.explore_stop_short_m) / cfg.explore_step_m, 0.0))
+    moves = max(at_least, min(fits, cfg.explore_moves_per_leg))
+    core.belief.pending.extend((Action.forward(cfg.explore_step_m), reason) for _ in range(moves))
+    return moves

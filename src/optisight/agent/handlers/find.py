@@ -10,6 +10,7 @@ import numpy as np
 
 from optisight.agent.base import Decision, State
 from optisight.agent.handlers.core import AgentCore
+from optisight.agent.handlers.explore import queue_leg
 from optisight.agent.handlers.pursuit import CANDIDATE_PROMPTS, pick_for_find
 from optisight.geometry.camera import bearing_of_pixel, wrap_angle
 from optisight.perception.base import DOOR_PROMPTS
@@ -79,17 +80,12 @@ def _approach_unconfirmed(core: AgentCore, obs: Observation, heading: float) -> 
     """The reasoner saw a target where perception localizes nothing (too far, too oblique, cut
     by clutter): drive towards it, as far as the map shows free floor (an exploration leg's
     length at most), and ask again on arrival. ``None`` when there is no room to move."""
-    b, cfg = core.belief, core.config
+    cfg = core.config
     free = core.map.free_distance_m(obs.pose.xy, heading, max_m=cfg.explore_free_max_m)
-    moves = min(
-        int((free - cfg.explore_stop_short_m) / cfg.explore_step_m), cfg.explore_moves_per_leg
-    )
+    moves = queue_leg(core, free, "towards the unconfirmed target")
     if moves < 1:
         return None
-    b.pending.extend(
-        (Action.forward(cfg.explore_step_m), "towards the unconfirmed target") for _ in range(moves)
-    )
-    b.ask_on_arrival = True
+    core.belief.ask_on_arrival = True
     turn = math.degrees(float(wrap_angle(heading - obs.pose.yaw_rad)))
     why = f"target not confirmed: {moves * cfg.explore_step_m:.2f} m towards where it was seen"
     return core.act(F, State.SEARCH, Action.turn(turn), why)

@@ -11,7 +11,7 @@ from optisight.agent.base import Decision, State
 from optisight.agent.belief import distance_m
 from optisight.agent.handlers.core import AgentCore
 from optisight.agent.handlers.dead_end import fallback_dead_end
-from optisight.agent.handlers.explore import start_frontier_leg, step_frontier_leg
+from optisight.agent.handlers.explore import queue_leg, start_frontier_leg, step_frontier_leg
 from optisight.agent.handlers.pursuit import door_candidates, pursued_from
 from optisight.geometry.camera import wrap_angle
 from optisight.reasoning.schema import NextAction, Reply
@@ -177,15 +177,7 @@ def explore(core: AgentCore, obs: Observation) -> Decision:
             best, best_score, best_free = heading, score, free
     turn = math.degrees(wrap_angle(best - obs.pose.yaw_rad))
     core.emit({"type": "explore", "heading_rad": best, "score": best_score, "leg": b.explore_legs})
-    moves = int(
-        np.clip(
-            (best_free - cfg.explore_stop_short_m) / cfg.explore_step_m,
-            1,
-            cfg.explore_moves_per_leg,
-        )
-    )
-    for _ in range(moves):
-        b.pending.append((Action.forward(cfg.explore_step_m), "exploring"))
+    queue_leg(core, best_free, "exploring", at_least=1)
     reason = f"explore toward open, unvisited space (score {best_score:.1f})"
     return core.act(S, S, Action.turn(turn), reason)
 
